@@ -1,0 +1,31 @@
+# Two entry points (see README): `make demo` and `make test`.
+# Both create .venv with Python >= 3.12 and install the package with pinned dependencies.
+VENV   := .venv
+PY     := $(VENV)/bin/python
+STAMP  := $(VENV)/.installed
+
+.PHONY: demo test install liggghts clean
+
+$(STAMP): pyproject.toml
+	@bash scripts/make-venv.sh $(VENV)
+	$(PY) -m pip install -q --upgrade pip
+	$(PY) -m pip install -q -e '.[test]'
+	@touch $(STAMP)
+
+install: $(STAMP)
+
+# Debian's LIGGGHTS (OpenMPI build) for the DEM driver; skipped when present.
+liggghts:
+	@command -v liggghts >/dev/null 2>&1 || { \
+	  echo "installing Debian liggghts"; \
+	  (apt-get update -qq && apt-get install -y -qq liggghts >/dev/null) || \
+	  echo "warning: could not install liggghts (DEM parts will be skipped)"; }
+
+demo: install liggghts
+	$(VENV)/bin/rheo demo --out results/demo
+
+test: install liggghts
+	$(PY) -m pytest
+
+clean:
+	rm -rf $(VENV) results

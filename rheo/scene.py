@@ -1,0 +1,303 @@
+"""Declarative scenes: a TOML file parsed into typed, validated objects.
+
+A scene is the single input of every tool in this project (FE solves, DEM
+runs, coarse-graining, fits).  All quantities are SI: metres, kilograms,
+seconds, pascals.  Every table and key is documented in ``docs/scene.md``.
+
+Validation is strict: an unknown key, a wrong type or a value out of range
+raises :class:`SceneError` naming the key, the value and what is allowed.
+"""
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Any
+
+MODELS = ("local", "bocquet", "cooperative", "gradient_expansion")
+FLUIDITY_BCS = ("zero", "zero_flux")
+MU_I_LAWS = ("linear", "jop")
+
+
+class SceneError(ValueError):
+    """A scene value that is missing, of the wrong type or out of range."""
+
+
+# ----------------------------------------------------------------------------
+# small checkers: each names the key, the value and what is allowed
+# ----------------------------------------------------------------------------
+def _number(table: dict, where: str, key: str, *, default: Any = ..., lo=None,
+            hi=None, lo_open=True, hi_open=True, integer=False):
+    if key not in table:
+        if default is ...:
+            raise SceneError(f"[{where}] {key}: missing (required)")
+        return default
+    value = table[key]
+    kinds = (int,) if integer else (int, float)
+    if isinstance(value, bool) or not isinstance(value, kinds):
+        allowed = "an integer" if integer else "a number"
+        raise SceneError(f"[{where}] {key} = {value!r}: wrong type "
+                         f"{type(value).__name__}, allowed: {allowed}")
+    if not math.isfinite(value):
+        raise SceneError(f"[{where}] {key} = {value!r}: must be finite")
+    bad_lo = lo is not None and (value <= lo if lo_open else value < lo)
+    bad_hi = hi is not None and (value >= hi if hi_open else value > hi)
+    if bad_lo or bad_hi:
+        left = "(" if lo_open else "["
+        right = ")" if hi_open else "]"
+        rng = f"{left}{'-inf' if lo is None else lo}, {'inf' if hi is None else hi}{right}"
+        raise SceneError(f"[{where}] {key} = {value!r}: out of range, allowed: {rng}")
+    return value
+
+
+def _choice(table: dict, where: str, key: str, choices, default: Any = ...):
+    if key not in table:
+        if default is ...:
+            raise SceneError(f"[{where}] {key}: missing (required), allowed: {', '.join(choices)}")
+        return default
+    value = table[key]
+    if value not in choices:
+        raise SceneError(f"[{where}] {key} = {value!r}: allowed: {', '.join(choices)}")
+    return value
+
+
+def _no_unknown(table: dict, where: str, allowed) -> None:
+    for key in table:
+        if key not in allowed:
+            raise SceneError(f"[{where}] {key}: unknown key, allowed: {', '.join(sorted(allowed))}")
+
+
+def _table(data: dict, name: str, required=True) -> dict:
+    if name not in data:
+        if required:
+            raise SceneError(f"[{name}]: missing table (required)")
+        return {}
+    if not isinstance(data[name], dict):
+        raise SceneError(f"[{name}]: must be a table, got {type(data[name]).__name__}")
+    return data[name]
+
+
+# ----------------------------------------------------------------------------
+# typed scene
+# ----------------------------------------------------------------------------
+@dataclass(frozen=True)
+class Geometry:
+    """Annular cell. ``r_in``/``r_out`` (m): the walls seen by the flow (for
+    rough walls: the inner faces of the glued wall grains); ``depth`` (m)."""
+    r_in: float
+    r_out: float
+    depth: float | None = None
+
+    @property
+    def gap(self) -> float:
+        return self.r_out - self.r_in
+
+
+@dataclass(frozen=True)
+class Material:
+    """Grains: diameter ``d`` (m), solid density ``rho_s`` (kg/m^3)."""
+    d: float
+    rho_s: float
+
+
+@dataclass(frozen=True)
+class Loading:
+    """Confining pressure ``p`` (Pa) and either inner-wall speed ``U`` (m/s,
+    one value or a sweep) or the stress ratio at the inner wall ``mu_i``."""
+    p: float
+    U: tuple[float, ...] | None = None
+    mu_i: float | None = None
+
+
+@dataclass(frozen=True)
+class Model:
+    """Rheology name and its (validated) parameters."""
+    name: str
+    params: dict = field(default_factory=dict)
+
+    def __getitem__(self, key):
+        return self.params[key]
+
+    def get(self, key, default=None):
+        return self.params.get(key, default)
+
+
+@dataclass(frozen=True)
+class Numerics:
+    degree: int = 2
+    cells: int = 200
+    h: float | None = None
+
+
+@dataclass(frozen=True)
+class Scene:
+    geometry: Geometry
+    material: Material
+    loading: Loading
+    model: Model
+    numerics: Numerics = Numerics()
+    dem: dict = field(default_factory=dict)
+    name: str = "scene"
+    source: str = ""          # the TOML text the scene was read from
+
+    def with_model(self, name: str, **params) -> "Scene":
+        """The same scene with another model; parameters of the current model
+        that the new one accepts are carried over, ``params`` override."""
+        keep = {k: v for k, v in self.model.params.items() if k in _MODEL_KEYS[name]}
+        raw = {**keep, **params}
+        raw["name"] = name
+        model = _parse_model(raw, self.geometry, self.material)
+        return replace(self, model=model)
+
+    def with_loading(self, **kw) -> "Scene":
+        return replace(self, loading=replace(self.loading, **kw))
+
+
+# ----------------------------------------------------------------------------
+# model parameters
+# ----------------------------------------------------------------------------
+_MU_I_KEYS = {"mu_s", "b", "dmu", "I0", "mu_I"}
+_MODEL_KEYS = {
+    "local": {"name"} | _MU_I_KEYS,
+    "cooperative": {"name", "A", "xi_max", "fluidity_bc"} | _MU_I_KEYS,
+    "gradient_expansion": {"name", "mu_s", "b", "nu_l", "fluidity_bc", "I_in", "I_out"},
+    "bocquet": {"name", "r_w", "delta_B", "beta", "T0", "eta0", "e_n", "phi", "phi_c"},
+}
+
+
+def _parse_mu_I(t: dict, where: str) -> dict:
+    """mu(I) parameters: linear (b) or Jop (dmu, I0); b = dmu/I0 for linear."""
+    out = {"mu_s": _number(t, where, "mu_s", lo=0.0, hi=1.0)}
+    has_b, has_jop = "b" in t, ("dmu" in t or "I0" in t)
+    law = _choice(t, where, "mu_I", MU_I_LAWS,
+                  default="linear" if has_b or not has_jop else "jop")
+    if has_b and law == "jop":
+        raise SceneError(f"[{where}] b = {t['b']!r}: the Jop law takes dmu and I0, not b")
+    if has_b and has_jop:
+        raise SceneError(f"[{where}] b and dmu/I0 both given: give b (linear) or dmu and I0")
+    out["mu_I"] = law
+    if law == "linear" and has_b:
+        out["b"] = _number(t, where, "b", lo=0.0)
+    else:
+        out["dmu"] = _number(t, where, "dmu", lo=0.0)
+        out["I0"] = _number(t, where, "I0", lo=0.0)
+        if law == "linear":
+            out["b"] = out["dmu"] / out["I0"]
+    return out
+
+
+def _parse_model(t: dict, geo: Geometry, mat: Material) -> Model:
+    where = "model"
+    name = _choice(t, where, "name", MODELS)
+    _no_unknown(t, where, _MODEL_KEYS[name])
+    p: dict[str, Any] = {}
+    if name in ("local", "cooperative"):
+        p.update(_parse_mu_I(t, where))
+    if name == "cooperative":
+        p["A"] = _number(t, where, "A", lo=0.0)
+        p["xi_max"] = _number(t, where, "xi_max", default=None, lo=0.0)
+    if name == "gradient_expansion":
+        p["mu_s"] = _number(t, where, "mu_s", lo=0.0, hi=1.0)
+        p["b"] = _number(t, where, "b", lo=0.0)
+        p["nu_l"] = _number(t, where, "nu_l", lo=0.0)
+        p["I_in"] = _number(t, where, "I_in", default=0.0, lo=0.0, lo_open=False)
+        p["I_out"] = _number(t, where, "I_out", default=0.0, lo=0.0, lo_open=False)
+    if name in ("cooperative", "gradient_expansion"):
+        p["fluidity_bc"] = _choice(t, where, "fluidity_bc", FLUIDITY_BCS, default="zero")
+    if name == "bocquet":
+        p["r_w"] = _number(t, where, "r_w", lo=0.0, hi=geo.gap)
+        p["delta_B"] = _number(t, where, "delta_B", lo=0.0)
+        p["beta"] = _number(t, where, "beta", lo=0.5)
+        p["T0"] = _number(t, where, "T0", default=None, lo=0.0)
+        # closure constants, needed only to turn an imposed mu_i into a speed
+        p["eta0"] = _number(t, where, "eta0", default=None, lo=0.0)
+        p["e_n"] = _number(t, where, "e_n", default=None, lo=0.0, hi=1.0, hi_open=False)
+        p["phi"] = _number(t, where, "phi", default=None, lo=0.0, hi=1.0)
+        p["phi_c"] = _number(t, where, "phi_c", default=0.64, lo=0.0, hi=1.0)
+        if p["phi"] is not None and p["phi"] >= p["phi_c"]:
+            raise SceneError(f"[model] phi = {p['phi']!r}: must be below phi_c = {p['phi_c']!r}")
+    return Model(name=name, params=p)
+
+
+# ----------------------------------------------------------------------------
+# whole scene
+# ----------------------------------------------------------------------------
+_TABLES = {"geometry", "material", "loading", "model", "numerics", "dem", "scene"}
+
+
+def parse(data: dict, *, name: str = "scene", source: str = "") -> Scene:
+    """Validate a scene given as a (TOML-decoded) dictionary."""
+    _no_unknown(data, "top level", _TABLES)
+
+    g = _table(data, "geometry")
+    _no_unknown(g, "geometry", {"r_in", "r_out", "depth"})
+    r_in = _number(g, "geometry", "r_in", lo=0.0)
+    r_out = _number(g, "geometry", "r_out", lo=0.0)
+    if r_out <= r_in:
+        raise SceneError(f"[geometry] r_out = {r_out!r}: must exceed r_in = {r_in!r}")
+    geo = Geometry(r_in, r_out, _number(g, "geometry", "depth", default=None, lo=0.0))
+
+    m = _table(data, "material")
+    _no_unknown(m, "material", {"d", "rho_s"})
+    mat = Material(d=_number(m, "material", "d", lo=0.0, hi=geo.gap),
+                   rho_s=_number(m, "material", "rho_s", lo=0.0))
+
+    ld = _table(data, "loading")
+    _no_unknown(ld, "loading", {"p", "U", "mu_i"})
+    p = _number(ld, "loading", "p", lo=0.0)
+    if ("U" in ld) == ("mu_i" in ld):
+        raise SceneError("[loading]: give exactly one of U (inner-wall speed, m/s) "
+                         "or mu_i (stress ratio at the inner wall)")
+    U = None
+    if "U" in ld:
+        raw = ld["U"] if isinstance(ld["U"], list) else [ld["U"]]
+        if not raw:
+            raise SceneError("[loading] U = []: give at least one speed")
+        U = tuple(_number({"U": u}, "loading", "U", lo=0.0) for u in raw)
+    mu_i = _number(ld, "loading", "mu_i", default=None, lo=0.0)
+    loading = Loading(p=p, U=U, mu_i=mu_i)
+
+    model = _parse_model(_table(data, "model"), geo, mat)
+    if model.name == "bocquet" and mu_i is not None:
+        missing = [k for k in ("eta0", "e_n", "phi", "T0") if model.params[k] is None]
+        if missing:
+            raise SceneError(f"[model] bocquet with imposed mu_i needs {', '.join(missing)} "
+                             "(closure constants of eqs. 7.4-7.11), or impose U instead")
+    if model.name == "jop" or model.params.get("mu_I") == "jop":
+        if mu_i is not None and mu_i >= model["mu_s"] + model["dmu"]:
+            raise SceneError(f"[loading] mu_i = {mu_i!r}: the Jop law saturates at "
+                             f"mu_s + dmu = {model['mu_s'] + model['dmu']!r}; allowed below it")
+
+    n = _table(data, "numerics", required=False)
+    _no_unknown(n, "numerics", {"degree", "cells", "h"})
+    num = Numerics(
+        degree=_number(n, "numerics", "degree", default=2, lo=1, hi=3,
+                       lo_open=False, hi_open=False, integer=True),
+        cells=_number(n, "numerics", "cells", default=200, lo=2, hi=1_000_000,
+                      lo_open=False, hi_open=False, integer=True),
+        h=_number(n, "numerics", "h", default=None, lo=0.0, hi=geo.gap, hi_open=False),
+    )
+    meta = _table(data, "scene", required=False)
+    _no_unknown(meta, "scene", {"name", "description"})
+    dem = _table(data, "dem", required=False)
+    return Scene(geo, mat, loading, model, num, dict(dem),
+                 name=str(meta.get("name", name)), source=source)
+
+
+def load(path: str | Path) -> Scene:
+    """Read and validate a TOML scene file."""
+    path = Path(path)
+    if not path.is_file():
+        raise SceneError(f"scene file {str(path)!r}: not found")
+    text = path.read_text()
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as err:
+        raise SceneError(f"scene file {str(path)!r}: not valid TOML ({err})") from None
+    return parse(data, name=path.stem, source=text)
+
+
+def default_path() -> Path:
+    """The bundled default scene: the seed thesis's annular Couette cell."""
+    return Path(__file__).parent / "scenes" / "couette_seed.toml"
