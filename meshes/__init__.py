@@ -1,0 +1,13 @@
+"""gmsh builders for annular Couette-cell meshes with named physical tags.
+
+Each builder takes SI lengths (m) and returns a :class:`TaggedMesh`; the tag
+names and their fixed ids live in :mod:`meshes.tags`.  See docs/meshes.md.
+"""
+from . import tags
+from .annulus import annulus
+from .axisymmetric import axisymmetric
+from .cell3d import cell3d
+from .radial import radial_interval
+from .tagged import TaggedMesh
+
+__all__ = ["TaggedMesh", "annulus", "axisymmetric", "cell3d", "radial_interval", "tags"]

@@ -9,6 +9,7 @@ import dolfinx_solver  # noqa: F401  (must precede dolfinx)
 import dolfinx
 import dolfinx.fem
 import dolfinx.fem.petsc
+import dolfinx.geometry
 import dolfinx.io
 import dolfinx.mesh
 from mpi4py import MPI

@@ -144,7 +144,10 @@ class Scene:
     def with_model(self, name: str, **params) -> "Scene":
         """The same scene with another model; parameters of the current model
         that the new one accepts are carried over, ``params`` override."""
-        keep = {k: v for k, v in self.model.params.items() if k in _MODEL_KEYS[name]}
+        keep = {k: v for k, v in self.model.params.items()
+                if k in _MODEL_KEYS[name] and v is not None}
+        if keep.get("mu_I") == "linear" and "b" in keep:   # b was derived from dmu/I0
+            keep.pop("dmu", None), keep.pop("I0", None)
         raw = {**keep, **params}
         raw["name"] = name
         model = _parse_model(raw, self.geometry, self.material)

@@ -1,0 +1,54 @@
+"""2D annulus: the r-theta cross-section of a cylindrical Couette cell."""
+from __future__ import annotations
+
+import math
+
+from rheo._dolfinx import MPI
+
+from . import _checks, tags
+from ._gmsh import build, group, radius, samples, size_field
+from .tagged import TaggedMesh
+
+
+def annulus(r_in, r_out, h, h_wall=None, *, comm=MPI.COMM_WORLD,
+            msh_path=None) -> TaggedMesh:
+    """Triangulated annulus ``r_in <= |x| <= r_out`` in the x-y plane.
+
+    Parameters
+    ----------
+    r_in, r_out : float
+        Inner and outer radius (m), ``0 < r_in < r_out``.
+    h : float
+        Element size (m), ``0 < h <= r_out - r_in``.
+    h_wall : float, optional
+        Element size at the (moving) inner wall (m), ``0 < h_wall <= h``;
+        the size grows linearly to ``h`` over half the gap.  Default: uniform.
+    comm : mpi4py.MPI.Comm, optional
+        Communicator; gmsh runs on rank 0 only.
+    msh_path : str or Path, optional
+        Also write gmsh's ``.msh`` file here.
+
+    Returns
+    -------
+    TaggedMesh
+        Facets ``inner_wall``, ``outer_wall``; cells ``domain``.
+    """
+    r_in, r_out = _checks.radii(r_in, r_out)
+    gap = r_out - r_in
+    h, h_wall = _checks.sizes(h, h_wall, limit=gap, limit_name="r_out - r_in")
+
+    def make(g):
+        occ = g.model.occ
+        (_, surface), = occ.cut([(2, occ.addDisk(0, 0, 0, r_out, r_out))],
+                                [(2, occ.addDisk(0, 0, 0, r_in, r_in))])[0]
+        occ.synchronize()
+        curves = [c for _, c in g.model.getBoundary([(2, surface)], oriented=False)]
+        inner = [c for c in curves if radius(g, 1, c) < (r_in + r_out) / 2]
+        outer = [c for c in curves if c not in inner]
+        group(g, 1, tags.INNER_WALL, inner)
+        group(g, 1, tags.OUTER_WALL, outer)
+        group(g, 2, tags.DOMAIN, [surface])
+        size_field(g, h, h_wall, gap / 2, curves=inner,
+                   sampling=samples(2 * math.pi * r_in, h_wall or h))
+
+    return build(make, 2, comm=comm, msh_path=msh_path, name="annulus")

@@ -1,0 +1,113 @@
+"""Computational domains for Couette problems: a mesh plus what the forms
+need to know about its coordinate system.
+
+For axisymmetric fields the same weak form serves every geometry once three
+things are given: the radius as a UFL expression ``R``, the volume weight
+``w`` (so that ``w dx`` is proportional to the physical volume) and the
+factor ``line`` that turns ``dx`` into ``dr / (angle and depth)`` for
+integrals along a radius.
+
+=================  =========  ======  ===============
+domain             R          w       line
+=================  =========  ======  ===============
+1D radial [r]      x          x       1
+2D annulus (x, y)  |x|        1       1 / (2 pi |x|)
+=================  =========  ======  ===============
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ._dolfinx import MPI, dolfinx, ufl
+
+INNER_WALL, OUTER_WALL = "inner_wall", "outer_wall"
+
+
+@dataclass
+class Domain:
+    mesh: object
+    R: object                     # radius, UFL expression
+    w: object                     # volume weight, UFL expression
+    line: object                  # dx -> dr factor, UFL expression
+    walls: dict                   # wall name -> boundary facet indices
+    r_in: float
+    r_out: float
+    _x0: np.ndarray | None = field(default=None, repr=False)
+
+    @property
+    def dim(self) -> int:
+        return self.mesh.topology.dim
+
+    def place_node(self, r_star: float | None) -> None:
+        """1D only: move the vertex nearest to ``r_star`` onto it.
+
+        The yield radius (mu = mu_s) is where g_loc and 1/xi^2 have a kink;
+        a vertex there keeps every cell's integrand smooth, so quadrature and
+        the FE approximation keep their optimal order.  The map is piecewise
+        linear from the uniform reference grid, so node order never changes.
+        """
+        if self._x0 is None:
+            return
+        a, b = self.r_in, self.r_out
+        x0 = self._x0
+        if r_star is None or not (a < r_star < b):
+            self.mesh.geometry.x[:, 0] = x0
+            return
+        n = self.mesh.topology.index_map(0).size_global - 1
+        k = int(np.clip(round((r_star - a) / (b - a) * n), 1, n - 1))
+        s = a + (b - a) * k / n                     # reference vertex to move
+        x = np.where(x0 <= s, a + (x0 - a) * (r_star - a) / (s - a),
+                     r_star + (x0 - s) * (b - r_star) / (b - s))
+        self.mesh.geometry.x[:, 0] = x
+
+
+def radial(r_in: float, r_out: float, cells: int, comm=MPI.COMM_SELF) -> Domain:
+    """1D radial interval [r_in, r_out] (m) with ``cells`` uniform cells."""
+    if not (isinstance(cells, (int, np.integer)) and cells >= 2):
+        raise ValueError(f"cells = {cells!r}: allowed integers >= 2")
+    if not (0 < r_in < r_out):
+        raise ValueError(f"r_in = {r_in!r}, r_out = {r_out!r}: need 0 < r_in < r_out")
+    mesh = dolfinx.mesh.create_interval(comm, int(cells), [r_in, r_out])
+    x = ufl.SpatialCoordinate(mesh)[0]
+    tol = 1e-12 * (r_out - r_in)
+    tdim = mesh.topology.dim
+    walls = {
+        INNER_WALL: dolfinx.mesh.locate_entities_boundary(mesh, tdim - 1, lambda p: np.abs(p[0] - r_in) < tol),
+        OUTER_WALL: dolfinx.mesh.locate_entities_boundary(mesh, tdim - 1, lambda p: np.abs(p[0] - r_out) < tol),
+    }
+    return Domain(mesh, R=x, w=x, line=1.0 + 0.0 * x, walls=walls, r_in=r_in, r_out=r_out,
+                  _x0=mesh.geometry.x[:, 0].copy())
+
+
+def annulus(tagged) -> Domain:
+    """2D annulus (r-theta cross-section in the x-y plane) from a gmsh-built
+    :class:`meshes.tagged.TaggedMesh` with inner_wall/outer_wall tags."""
+    mesh = tagged.mesh
+    x = ufl.SpatialCoordinate(mesh)
+    R = ufl.sqrt(x[0] ** 2 + x[1] ** 2)
+    walls = {name: tagged.facets(name) for name in (INNER_WALL, OUTER_WALL)}
+    pts = mesh.geometry.x[:, :2]
+    rad = np.hypot(pts[:, 0], pts[:, 1])
+    comm = mesh.comm
+    r_in = comm.allreduce(rad.min() if rad.size else np.inf, op=MPI.MIN)
+    r_out = comm.allreduce(rad.max() if rad.size else 0.0, op=MPI.MAX)
+    return Domain(mesh, R=R, w=1.0 + 0.0 * R, line=1.0 / (2 * np.pi * R), walls=walls,
+                  r_in=float(r_in), r_out=float(r_out))
+
+
+def evaluate(u, points: np.ndarray) -> np.ndarray:
+    """Values of a dolfinx Function at points (n, 3) owned by this process
+    (NaN-free: raises if a point lies outside the mesh)."""
+    mesh = u.function_space.mesh
+    tree = dolfinx.geometry.bb_tree(mesh, mesh.topology.dim)
+    cand = dolfinx.geometry.compute_collisions_points(tree, points)
+    hits = dolfinx.geometry.compute_colliding_cells(mesh, cand, points)
+    cells = np.empty(len(points), dtype=np.int32)
+    for i in range(len(points)):
+        links = hits.links(i)
+        if len(links) == 0:
+            raise ValueError(f"point {points[i]} lies outside the mesh")
+        cells[i] = links[0]
+    return u.eval(points, cells).reshape(len(points), -1)

@@ -1,0 +1,179 @@
+r"""Nonlocal fluidity equations under a prescribed Couette stress field.
+
+The torque balance fixes the stress ratio, :math:`\mu(r) = \mu_i r_{in}^2/r^2`
+(eq. 7.25), so each model reduces to one scalar equation on the domain.
+
+Cooperative model (Kamrin-Koval; eq. 7.17), unknown fluidity :math:`g` (1/s):
+
+.. math::  -\nabla^2 g + \xi^{-2}(\mu)\,(g - g_{loc}(\mu)) = 0,
+           \qquad \xi^{-2} = |\mu-\mu_s|/(A d)^2,
+
+linear in :math:`g`.  Weak form with the domain's volume weight :math:`w`:
+:math:`\int w(\nabla g\cdot\nabla v + \xi^{-2} g v) = \int w\,\xi^{-2} g_{loc} v`.
+
+Gradient expansion (Bouzid et al.; eq. 7.22), unknown inertial number :math:`I`:
+
+.. math::  -\nu_l d^2 \nabla^2 I + I - I\,\mu/\mu(I) = 0,\qquad \mu(I) = \mu_s + b I,
+
+nonlinear, solved by Newton (PETSc SNES, line search, exact Jacobian from
+``ufl.derivative``).
+
+Walls: ``fluidity_bc = "zero"`` (g or I fixed at the walls: 0 for g, the
+scene's ``I_in``/``I_out`` for I) or ``"zero_flux"`` (natural condition).
+
+All parameters are ``fem.Constant`` objects, so a problem is compiled once
+and re-solved for new mu_i or parameters (root finding, fitting) at the
+cost of an assembly and a sparse LU.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from . import constitutive as law
+from ._dolfinx import PETSc, dolfinx, ufl
+from .domain import INNER_WALL, OUTER_WALL, Domain
+
+fem = dolfinx.fem
+
+COOPERATIVE, GRADIENT = "cooperative", "gradient_expansion"
+
+
+class SolverError(RuntimeError):
+    """A solve that did not converge; ``history`` holds the residual norms."""
+
+    def __init__(self, message: str, history=()):
+        self.history = list(history)
+        hist = ", ".join(f"{h:.3e}" for h in self.history) or "none recorded"
+        super().__init__(f"{message}; residual history: [{hist}]")
+
+
+class FluidityProblem:
+    """A compiled prescribed-stress fluidity problem on a :class:`Domain`.
+
+    Parameters
+    ----------
+    domain : Domain
+    model : "cooperative" or "gradient_expansion"
+    params : model parameters (as in :class:`rheo.scene.Model`)
+    d, rho_s, p : grain diameter (m), grain density (kg/m^3), pressure (Pa)
+    degree : Lagrange element degree
+    """
+
+    def __init__(self, domain: Domain, model: str, params: dict, *, d: float, rho_s: float,
+                 p: float, degree: int = 2):
+        if model not in (COOPERATIVE, GRADIENT):
+            raise ValueError(f"model = {model!r}: allowed {COOPERATIVE}, {GRADIENT}")
+        self.domain, self.model, self.degree = domain, model, degree
+        self.law = params.get("mu_I", "linear")
+        msh = domain.mesh
+        V = fem.functionspace(msh, ("Lagrange", degree))
+        self.V, self.u = V, fem.Function(V, name="g" if model == COOPERATIVE else "I")
+
+        def const(v):
+            return fem.Constant(msh, PETSc.ScalarType(0.0 if v is None else v))
+
+        names = {"mu_i": 0.0, "p": p, "d": d, "rho_s": rho_s}
+        names.update({k: v for k, v in params.items() if isinstance(v, (int, float)) and not isinstance(v, bool)})
+        self.c = {k: const(v) for k, v in names.items()}
+        c = self.c
+        self.mu = c["mu_i"] * domain.r_in**2 / domain.R**2
+        self.xi_max = params.get("xi_max")
+
+        v = ufl.TestFunction(V)
+        u = self.u
+        qdeg = 2 * degree + 4          # 1/r^2 stress and r weight are smooth per cell
+        dx = ufl.Measure("dx", domain=msh, metadata={"quadrature_degree": qdeg})
+        w = domain.w
+        bc_kind = params.get("fluidity_bc", "zero")
+        fdim = msh.topology.dim - 1
+        bcs = []
+        if bc_kind == "zero":
+            for wall, key in ((INNER_WALL, "I_in"), (OUTER_WALL, "I_out")):
+                dofs = fem.locate_dofs_topological(V, fdim, domain.walls[wall])
+                value = c[key] if model == GRADIENT else const(0.0)
+                bcs.append(fem.dirichletbc(value, dofs, V))
+        self.bcs = bcs
+        self._prefix = f"rheo_{model}_{id(self)}_"
+
+        if model == COOPERATIVE:
+            lp = {k: c[k] for k in ("mu_s", "b", "dmu", "I0") if k in c}
+            lp["mu_I"] = self.law
+            k = law.inv_xi_squared(self.mu, c["mu_s"], c["A"], c["d"],
+                                   None if self.xi_max is None else c["xi_max"])
+            g_loc = law.g_local(self.mu, c["p"], c["rho_s"], c["d"], lp)
+            g = ufl.TrialFunction(V)
+            a = w * (ufl.inner(ufl.grad(g), ufl.grad(v)) + k * g * v) * dx
+            L = w * k * g_loc * v * dx
+            self._problem = fem.petsc.LinearProblem(
+                a, L, bcs=bcs, u=u, petsc_options_prefix=self._prefix,
+                petsc_options={"ksp_type": "preonly", "pc_type": "lu",
+                               "ksp_error_if_not_converged": True})
+            self.gammadot = self.mu * u
+        else:
+            mu_I = law.mu_linear(ufl.max_value(u, 0.0), c["mu_s"], c["b"])
+            F = w * (c["nu_l"] * c["d"] ** 2 * ufl.inner(ufl.grad(u), ufl.grad(v))
+                     + (u - u * self.mu / mu_I) * v) * dx
+            self._problem = fem.petsc.NonlinearProblem(
+                F, u, bcs=bcs, petsc_options_prefix=self._prefix,
+                petsc_options={"snes_type": "newtonls", "snes_linesearch_type": "bt",
+                               "snes_rtol": 1e-11, "snes_atol": 1e-30, "snes_stol": 0.0,
+                               "snes_max_it": 60, "ksp_type": "preonly", "pc_type": "lu"})
+            self._snes = self._problem.solver
+            self._snes.setConvergenceHistory()
+            self.gammadot = law.shear_rate_from_I(u, c["d"], c["p"], c["rho_s"])
+            self._I_guess = fem.Expression(
+                law.I_local_linear(self.mu, c["mu_s"], c["b"]), V.element.interpolation_points)
+        # omega(r_in) = int gammadot / r dr  (omega(r_out) = 0)
+        self._omega_in = fem.form(self.gammadot / domain.R * domain.line * dx)
+
+    # ------------------------------------------------------------------
+    def set(self, **values) -> None:
+        """Set parameters (mu_i, A, b, mu_s, nu_l, p, ...) without recompiling."""
+        for k, val in values.items():
+            if k not in self.c:
+                raise KeyError(f"parameter {k!r} not in this problem; it has: {', '.join(self.c)}")
+            self.c[k].value = val
+
+    def solve(self, mu_i: float | None = None, **values):
+        """Solve for the fluidity (cooperative) or inertial number (gradient
+        expansion); returns the solution Function."""
+        if mu_i is not None:
+            values["mu_i"] = mu_i
+        self.set(**values)
+        mu_i = float(self.c["mu_i"].value)
+        mu_s = float(self.c["mu_s"].value)
+        if self.law == "jop" and self.model == COOPERATIVE:
+            law.check_jop(mu_i, mu_s, float(self.c["dmu"].value))
+        self.domain.place_node(law.yield_radius(self.domain.r_in, mu_i, mu_s)
+                               if mu_i > mu_s else None)
+        if self.model == COOPERATIVE:
+            self._problem.solve()
+        else:
+            self._solve_newton()
+        x = self.u.x.array
+        if not np.all(np.isfinite(x)):
+            raise SolverError(f"{self.model}: non-finite solution at mu_i = {mu_i}")
+        return self.u
+
+    def _solve_newton(self):
+        self.u.interpolate(self._I_guess)
+        if self.bcs:
+            fem.set_bc(self.u.x.array, self.bcs)
+        self.u.x.scatter_forward()
+        self._problem.solve()
+        reason = self._snes.getConvergedReason()
+        history = self._snes.getConvergenceHistory()[0]
+        if reason <= 0:
+            raise SolverError(f"gradient expansion Newton did not converge (SNES reason {reason}) "
+                              f"at mu_i = {float(self.c['mu_i'].value)}", history)
+        self.history = list(history)
+
+    def omega_in(self) -> float:
+        """Angular velocity of the inner wall (rad/s) for the current solution,
+        with the outer wall at rest: int_{r_in}^{r_out} gammadot / r dr."""
+        msh = self.domain.mesh
+        return msh.comm.allreduce(fem.assemble_scalar(self._omega_in))
+
+    def wall_speed(self) -> float:
+        """v(r_in) = r_in omega(r_in) (m/s)."""
+        return self.domain.r_in * self.omega_in()

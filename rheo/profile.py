@@ -1,0 +1,193 @@
+"""One profile type for every result: named fields on a grid, with units and
+provenance.  FE solves and coarse-grained DEM both produce it, so comparing
+them is one call (:func:`compare`).
+
+CSV layout (read back by :meth:`Profile.read_csv`)::
+
+    # rheo profile
+    # scene: couette_seed
+    # command: rheo solve ...
+    # versions: {...}
+    # <other metadata as key: json>
+    r [m],v [m/s],...
+    1.644e-02,...
+"""
+from __future__ import annotations
+
+import io
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from .provenance import atomic_write_text, command, versions
+
+#: SI units of the field names used across the project.
+UNITS = {
+    "r": "m", "z": "m", "x": "m", "y": "m",
+    "v": "m/s", "v_planar": "m/s", "omega": "rad/s",
+    "gammadot": "1/s", "mu": "1", "I": "1", "g": "1/s",
+    "T": "m^2/s^2", "sqrt_T": "m/s", "phi": "1", "p": "Pa", "tau": "Pa",
+    "xi": "m", "F": "1",
+}
+
+
+class ProfileError(ValueError):
+    """Malformed or mismatched profile data."""
+
+
+@dataclass
+class Profile:
+    """Fields on a grid.
+
+    coords : ordered grid coordinates, e.g. ``{"r": array}`` (m)
+    fields : field name -> array of the grid's shape
+    units  : name -> SI unit string (defaults from :data:`UNITS`)
+    meta   : provenance (scene name and text, command, versions, model, ...)
+    """
+    coords: dict[str, np.ndarray]
+    fields: dict[str, np.ndarray]
+    units: dict[str, str] = field(default_factory=dict)
+    meta: dict = field(default_factory=dict)
+
+    def __post_init__(self):
+        shape = None
+        for name, arr in {**self.coords, **self.fields}.items():
+            arr = np.asarray(arr, float)
+            if shape is None:
+                shape = arr.shape
+            if arr.shape != shape:
+                raise ProfileError(f"field {name!r} has shape {arr.shape}, grid has {shape}")
+            self.units.setdefault(name, UNITS.get(name.removesuffix("_se"), "1"))
+        self.coords = {k: np.asarray(v, float) for k, v in self.coords.items()}
+        self.fields = {k: np.asarray(v, float) for k, v in self.fields.items()}
+        self.meta.setdefault("command", command())
+        self.meta.setdefault("versions", versions())
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        if name in self.coords:
+            return self.coords[name]
+        if name not in self.fields:
+            raise KeyError(f"profile has no field {name!r}; it has: {', '.join(self.fields)}")
+        return self.fields[name]
+
+    def __contains__(self, name: str) -> bool:
+        return name in self.coords or name in self.fields
+
+    @property
+    def r(self) -> np.ndarray:
+        return self.coords["r"]
+
+    # ------------------------------------------------------------------ I/O
+    def to_csv(self, path: str | Path) -> Path:
+        """Write the profile (atomically) with metadata and units in the header."""
+        names = [*self.coords, *self.fields]
+        buf = io.StringIO()
+        buf.write("# rheo profile\n")
+        for key, value in self.meta.items():
+            buf.write(f"# {key}: {json.dumps(value)}\n")
+        buf.write(",".join(f"{n} [{self.units[n]}]" for n in names) + "\n")
+        data = np.column_stack([self[n].ravel() for n in names])
+        np.savetxt(buf, data, delimiter=",", fmt="%.12e")
+        atomic_write_text(path, buf.getvalue())
+        return Path(path)
+
+    @classmethod
+    def read_csv(cls, path: str | Path, coords=("r",)) -> "Profile":
+        """Read a profile written by :meth:`to_csv` (or any CSV with a
+        ``name [unit]`` header); ``coords`` names the grid columns."""
+        path = Path(path)
+        meta, header, skip = {}, None, 0
+        with open(path) as fh:
+            for line in fh:
+                skip += 1
+                if line.startswith("#"):
+                    key, _, value = line[1:].partition(":")
+                    if value.strip():
+                        try:
+                            meta[key.strip()] = json.loads(value)
+                        except json.JSONDecodeError:
+                            meta[key.strip()] = value.strip()
+                    continue
+                header = line.strip()
+                break
+        if header is None:
+            raise ProfileError(f"{path}: no header row")
+        names, units = [], {}
+        for col in header.split(","):
+            name, _, unit = col.strip().partition(" [")
+            names.append(name)
+            units[name] = unit.rstrip("]") if unit else UNITS.get(name, "1")
+        data = _read_numeric(path, len(names), skip)
+        missing = [c for c in coords if c not in names]
+        if missing:
+            raise ProfileError(f"{path}: missing grid column(s) {', '.join(missing)}")
+        cols = {n: data[:, i] for i, n in enumerate(names)}
+        return cls(coords={c: cols.pop(c) for c in coords}, fields=cols, units=units, meta=meta)
+
+    # ------------------------------------------------------------- figures
+    def plot(self, path: str | Path, fields=None, title: str | None = None) -> Path:
+        """Write a PNG with one panel per field against the first coordinate."""
+        import matplotlib
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
+        fields = [f for f in (fields or self.fields) if not f.endswith("_se")]
+        x_name = next(iter(self.coords))
+        x = self.coords[x_name]
+        ncol = min(3, len(fields))
+        nrow = -(-len(fields) // ncol)
+        fig, axes = plt.subplots(nrow, ncol, figsize=(4 * ncol, 3 * nrow), squeeze=False)
+        for ax, name in zip(axes.flat, fields):
+            y = self.fields[name]
+            se = self.fields.get(f"{name}_se")
+            ax.plot(x * 1e3, y, "-", lw=1.5)
+            if se is not None:
+                ax.fill_between(x * 1e3, y - se, y + se, alpha=0.3)
+            ax.set_xlabel(f"{x_name} [mm]")
+            ax.set_ylabel(f"{name} [{self.units[name]}]")
+        for ax in list(axes.flat)[len(fields):]:
+            ax.set_visible(False)
+        fig.suptitle(title or self.meta.get("title", self.meta.get("scene", "")))
+        fig.tight_layout()
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fig.savefig(path, dpi=110)
+        plt.close(fig)
+        return path
+
+
+def _read_numeric(path: Path, ncols: int, skip: int) -> np.ndarray:
+    data = np.loadtxt(path, delimiter=",", skiprows=skip, ndmin=2)
+    if data.size == 0:
+        raise ProfileError(f"{path}: no data rows")
+    if data.shape[1] != ncols:
+        raise ProfileError(f"{path}: {data.shape[1]} data columns, header names {ncols}")
+    return data
+
+
+def compare(a: Profile, b: Profile, name: str, *, coord: str = "r", mask=None) -> dict:
+    """Compare field ``name`` of two radial profiles on ``a``'s grid.
+
+    ``b`` is linearly interpolated onto ``a``'s grid (where the grids
+    overlap).  Returns the relative L2 error, the max abs error and the
+    points used.  Units must agree.
+    """
+    for p, label in ((a, "first"), (b, "second")):
+        if name not in p.fields:
+            raise ProfileError(f"{label} profile has no field {name!r}")
+    if a.units[name] != b.units[name]:
+        raise ProfileError(f"field {name!r}: units differ ({a.units[name]} vs {b.units[name]})")
+    xa, xb = a.coords[coord], b.coords[coord]
+    keep = (xa >= xb.min()) & (xa <= xb.max())
+    if mask is not None:
+        keep &= mask
+    if not keep.any():
+        raise ProfileError(f"profiles do not overlap in {coord}")
+    order = np.argsort(xb)
+    ya = a.fields[name][keep]
+    yb = np.interp(xa[keep], xb[order], b.fields[name][order])
+    err = ya - yb
+    return {"rel_l2": float(np.linalg.norm(err) / max(np.linalg.norm(yb), 1e-300)),
+            "max_abs": float(np.max(np.abs(err))), "n": int(keep.sum())}

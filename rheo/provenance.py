@@ -1,0 +1,44 @@
+"""What every output file records: the scene, the command and the versions."""
+from __future__ import annotations
+
+import os
+import platform
+import shlex
+import sys
+import tempfile
+from importlib import metadata
+from pathlib import Path
+
+_PACKAGES = ("rheo", "numpy", "scipy", "dolfinx-solver-real", "fenics-ufl", "fenics-basix",
+             "fenics-ffcx", "petsc4py", "mpi4py", "gmsh", "meshio", "matplotlib")
+
+
+def versions() -> dict[str, str]:
+    """Installed versions of the packages this project's results depend on."""
+    out = {"python": platform.python_version()}
+    for name in _PACKAGES:
+        try:
+            out[name] = metadata.version(name)
+        except metadata.PackageNotFoundError:
+            pass
+    return out
+
+
+def command() -> str:
+    """The command line of this process, shell-quoted."""
+    return " ".join(shlex.quote(a) for a in [Path(sys.argv[0]).name, *sys.argv[1:]])
+
+
+def atomic_write_text(path: str | Path, text: str) -> None:
+    """Write a file so that readers see the old or the new content, never half."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "w") as fh:
+            fh.write(text)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
