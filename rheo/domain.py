@@ -97,17 +97,29 @@ def annulus(tagged) -> Domain:
                   r_in=float(r_in), r_out=float(r_out))
 
 
-def evaluate(u, points: np.ndarray) -> np.ndarray:
-    """Values of a dolfinx Function at points (n, 3) owned by this process
-    (NaN-free: raises if a point lies outside the mesh)."""
+def evaluate(u, points: np.ndarray, tol: float = 0.0) -> np.ndarray:
+    """Values of a dolfinx Function at points (n, 3) of this process's mesh.
+
+    A point outside the mesh raises, unless it lies within ``tol`` (m) of
+    it: a polygonal mesh of a curved wall leaves thin slivers of the true
+    domain uncovered, where the nearest cell's polynomial is used.
+    """
     mesh = u.function_space.mesh
-    tree = dolfinx.geometry.bb_tree(mesh, mesh.topology.dim)
+    tdim = mesh.topology.dim
+    tree = dolfinx.geometry.bb_tree(mesh, tdim)
     cand = dolfinx.geometry.compute_collisions_points(tree, points)
     hits = dolfinx.geometry.compute_colliding_cells(mesh, cand, points)
-    cells = np.empty(len(points), dtype=np.int32)
-    for i in range(len(points)):
-        links = hits.links(i)
-        if len(links) == 0:
-            raise ValueError(f"point {points[i]} lies outside the mesh")
-        cells[i] = links[0]
+    cells = np.array([hits.links(i)[0] if len(hits.links(i)) else -1
+                      for i in range(len(points))], dtype=np.int32)
+    outside = np.flatnonzero(cells < 0)
+    if outside.size:
+        n_local = mesh.topology.index_map(tdim).size_local
+        mid = dolfinx.geometry.create_midpoint_tree(mesh, tdim, np.arange(n_local, dtype=np.int32))
+        near = dolfinx.geometry.compute_closest_entity(tree, mid, mesh, points[outside])
+        dist = np.sqrt(dolfinx.geometry.squared_distance(mesh, tdim, near, points[outside]))
+        if np.any(dist > tol):
+            i = outside[np.argmax(dist)]
+            raise ValueError(f"point {points[i]} lies {dist.max():.3e} m outside the mesh "
+                             f"(tolerance {tol:.3e} m)")
+        cells[outside] = near
     return u.eval(points, cells).reshape(len(points), -1)

@@ -57,10 +57,12 @@ class FluidityProblem:
     params : model parameters (as in :class:`rheo.scene.Model`)
     d, rho_s, p : grain diameter (m), grain density (kg/m^3), pressure (Pa)
     degree : Lagrange element degree
+    source : optional callable R -> UFL expression added to the right-hand
+        side of the strong form (manufactured-solution verification)
     """
 
     def __init__(self, domain: Domain, model: str, params: dict, *, d: float, rho_s: float,
-                 p: float, degree: int = 2):
+                 p: float, degree: int = 2, source=None):
         if model not in (COOPERATIVE, GRADIENT):
             raise ValueError(f"model = {model!r}: allowed {COOPERATIVE}, {GRADIENT}")
         self.domain, self.model, self.degree = domain, model, degree
@@ -104,6 +106,8 @@ class FluidityProblem:
             g = ufl.TrialFunction(V)
             a = w * (ufl.inner(ufl.grad(g), ufl.grad(v)) + k * g * v) * dx
             L = w * k * g_loc * v * dx
+            if source is not None:
+                L = L + w * source(domain.R) * v * dx
             self._problem = fem.petsc.LinearProblem(
                 a, L, bcs=bcs, u=u, petsc_options_prefix=self._prefix,
                 petsc_options={"ksp_type": "preonly", "pc_type": "lu",
@@ -113,6 +117,8 @@ class FluidityProblem:
             mu_I = law.mu_linear(ufl.max_value(u, 0.0), c["mu_s"], c["b"])
             F = w * (c["nu_l"] * c["d"] ** 2 * ufl.inner(ufl.grad(u), ufl.grad(v))
                      + (u - u * self.mu / mu_I) * v) * dx
+            if source is not None:
+                F = F - w * source(domain.R) * v * dx
             self._problem = fem.petsc.NonlinearProblem(
                 F, u, bcs=bcs, petsc_options_prefix=self._prefix,
                 petsc_options={"snes_type": "newtonls", "snes_linesearch_type": "bt",
@@ -157,8 +163,8 @@ class FluidityProblem:
 
     def _solve_newton(self):
         self.u.interpolate(self._I_guess)
-        if self.bcs:
-            fem.set_bc(self.u.x.array, self.bcs)
+        for bc in self.bcs:
+            bc.set(self.u.x.array)
         self.u.x.scatter_forward()
         self._problem.solve()
         reason = self._snes.getConvergedReason()

@@ -148,6 +148,12 @@ class Scene:
                 if k in _MODEL_KEYS[name] and v is not None}
         if keep.get("mu_I") == "linear" and "b" in keep:   # b was derived from dmu/I0
             keep.pop("dmu", None), keep.pop("I0", None)
+        if "b" in params:                                  # a new mu(I) law replaces the old
+            for k in ("dmu", "I0", "mu_I"):
+                keep.pop(k, None)
+        if {"dmu", "I0", "mu_I"} & set(params):
+            for k in ("b", "mu_I", "dmu", "I0"):
+                keep.pop(k, None)
         raw = {**keep, **params}
         raw["name"] = name
         model = _parse_model(raw, self.geometry, self.material)

@@ -1,0 +1,9 @@
+import pytest
+
+from rheo import scene
+
+
+@pytest.fixture
+def seed_scene():
+    """The bundled seed Couette cell (cooperative model, Table 7.1 U = 54 mm/s fit)."""
+    return scene.load(scene.default_path())
