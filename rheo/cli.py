@@ -1,2 +1,146 @@
-def main():
-    raise SystemExit("not yet")
+"""Command line: ``rheo solve``, ``rheo demo``, ``rheo dem ...``.
+
+Every command writes CSV profiles (SI units in the header, scene, command
+and versions recorded) and PNG figures of them.
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from . import scene as scenes
+from .scene import SceneError
+
+MODELS = scenes.MODELS
+
+
+def _switch_model(sc, name: str):
+    """The scene with another model.  Its parameters are the seed's Table 7.1
+    fits for that model (each model's b is its own fit); only the scene's
+    yield ratio mu_s is kept."""
+    from .seed import DEFAULTS
+    if name == sc.model.name:
+        return sc, []
+    fill = {k: v for k, v in DEFAULTS[name].items() if not (k == "mu_s" and "mu_s" in sc.model.params)}
+    return sc.with_model(name, **fill), sorted(fill)
+
+
+def _cases(sc, U=None, mu_i=None):
+    if U is not None:
+        return [("U", u) for u in U]
+    if mu_i is not None:
+        return [("mu_i", mu_i)]
+    if sc.loading.U is not None:
+        return [("U", u) for u in sc.loading.U]
+    return [("mu_i", sc.loading.mu_i)]
+
+
+def solve_scene(sc, out: Path, dim: int = 1, U=None, mu_i=None, quiet=False):
+    """Solve every loading case of a scene; write profile CSV/PNG; return profiles."""
+    from .figures import overlay
+    if dim == 1:
+        from .radial import RadialSolver
+        solver = RadialSolver(sc)
+        why = "axisymmetric steady scene with prescribed Couette stress"
+    else:
+        from .annulus import AnnulusSolver
+        solver = AnnulusSolver(sc)
+        why = "requested with --dim 2"
+    if not quiet:
+        print(f"{sc.name}: {sc.model.name} model, {dim}D solver ({why})")
+    cases = _cases(sc, U, mu_i)
+    profiles = []
+    for kind, value in cases:
+        prof = solver.solve(**{kind: value})
+        prof.meta["title"] = f"{sc.name}: {sc.model.name}, {kind} = {value:g}"
+        where = out if len(cases) == 1 else out / f"{kind}_{value:g}"
+        prof.to_csv(where / "profile.csv")
+        prof.plot(where / "profile.png")
+        profiles.append(prof)
+        if not quiet:
+            print(f"  {kind} = {value:g}: mu_i = {prof.meta['mu_i']}, U = {prof.meta['U']:.6g} m/s "
+                  f"-> {where / 'profile.csv'}")
+    if len(cases) > 1:
+        overlay(profiles, out / "profiles.png", labels=[f"{k} = {v:g}" for k, v in cases])
+    return profiles
+
+
+def cmd_solve(args) -> int:
+    sc = scenes.load(args.scene)
+    if args.model:
+        sc, filled = _switch_model(sc, args.model)
+        if filled:
+            print(f"model {args.model}: parameters {', '.join(filled)} from the seed's Table 7.1 "
+                  f"(U = 54 mm/s fit)")
+    out = Path(args.out or Path("results") / sc.name / sc.model.name)
+    solve_scene(sc, out, dim=args.dim, U=args.U, mu_i=args.mu_i)
+    return 0
+
+
+def cmd_demo(args) -> int:
+    """All four models on the bundled scene, with a comparison figure."""
+    from .figures import overlay
+    sc = scenes.load(args.scene or scenes.default_path())
+    out = Path(args.out)
+    rows = []
+    by_model = {}
+    for name in MODELS:
+        msc, _ = _switch_model(sc, name)
+        profs = solve_scene(msc, out / name, quiet=False)
+        by_model[name] = profs
+        rows += [(name, p.meta["U"], p.meta["mu_i"]) for p in profs]
+    for i, U in enumerate(sc.loading.U or ()):
+        overlay([by_model[m][i] for m in MODELS], out / f"models_U_{U:g}.png", labels=list(MODELS),
+                fields=("v", "gammadot", "I"), title=f"{sc.name}: the four models at U = {U:g} m/s")
+    from .provenance import atomic_write_text, command, versions
+    lines = [f"# rheo demo on scene {sc.name}", "", f"command: `{command()}`", "",
+             f"versions: {versions()}", "", "| model | U (m/s) | mu_i |", "|---|---|---|"]
+    lines += [f"| {m} | {u:.6g} | {'' if mu is None else f'{mu:.6f}'} |" for m, u, mu in rows]
+    atomic_write_text(out / "summary.md", "\n".join(lines) + "\n")
+    print(f"demo written to {out}/ (summary.md, per-model profiles, models_U_*.png)")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(prog="rheo", description=__doc__.splitlines()[0])
+    sub = ap.add_subparsers(dest="command", required=True)
+
+    s = sub.add_parser("solve", help="solve a scene's rheology model (1D radial by default)",
+                       description="Solve a scene; writes profile.csv and profile.png per case.")
+    s.add_argument("scene", help="scene TOML file")
+    s.add_argument("--model", choices=MODELS, help="override the scene's model "
+                   "(missing parameters from the seed's Table 7.1)")
+    s.add_argument("--out", help="output directory (default results/<scene>/<model>)")
+    s.add_argument("--dim", type=int, choices=(1, 2), default=1,
+                   help="1: radial solve (axisymmetric scenes); 2: gmsh annulus")
+    g = s.add_mutually_exclusive_group()
+    g.add_argument("--U", type=float, nargs="+", help="inner-wall speed(s), m/s (override)")
+    g.add_argument("--mu-i", type=float, dest="mu_i", help="stress ratio at the inner wall (override)")
+    s.set_defaults(func=cmd_solve)
+
+    d = sub.add_parser("demo", help="run the main job on the bundled default scene",
+                       description="Solve all four models on the bundled seed Couette cell.")
+    d.add_argument("--scene", help="scene TOML (default: bundled couette_seed)")
+    d.add_argument("--out", default="results/demo", help="output directory")
+    d.set_defaults(func=cmd_demo)
+
+    try:
+        from dem.cli import add_parser as add_dem
+    except ImportError:
+        add_dem = None
+    if add_dem is not None:
+        add_dem(sub)
+    return ap
+
+
+def main(argv=None) -> int:
+    from .provenance import set_command
+    argv = sys.argv[1:] if argv is None else list(argv)
+    set_command(["rheo", *argv])
+    args = build_parser().parse_args(argv)
+    try:
+        return args.func(args)
+    except (SceneError, ValueError) as err:
+        print(f"rheo {args.command}: error: {err}", file=sys.stderr)
+        return 2

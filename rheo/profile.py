@@ -134,6 +134,9 @@ class Profile:
         import matplotlib.pyplot as plt
 
         fields = [f for f in (fields or self.fields) if not f.endswith("_se")]
+        overlays = {"v": "v_planar"}          # drawn dashed in the panel of their partner
+        fields = [f for f in fields if f not in overlays.values() or
+                  next(k for k, v in overlays.items() if v == f) not in fields]
         x_name = next(iter(self.coords))
         x = self.coords[x_name]
         ncol = min(3, len(fields))
@@ -142,7 +145,11 @@ class Profile:
         for ax, name in zip(axes.flat, fields):
             y = self.fields[name]
             se = self.fields.get(f"{name}_se")
-            ax.plot(x * 1e3, y, "-", lw=1.5)
+            ax.plot(x * 1e3, y, "-", lw=1.5, label=name)
+            partner = overlays.get(name)
+            if partner in self.fields:
+                ax.plot(x * 1e3, self.fields[partner], "--", lw=1.2, label=f"{partner} (seed)")
+                ax.legend(fontsize=8)
             if se is not None:
                 ax.fill_between(x * 1e3, y - se, y + se, alpha=0.3)
             ax.set_xlabel(f"{x_name} [mm]")

@@ -24,9 +24,19 @@ def versions() -> dict[str, str]:
     return out
 
 
+_COMMAND: list[str] | None = None
+
+
+def set_command(argv: list[str]) -> None:
+    """Record the command that produced this process's outputs (the CLI calls it)."""
+    global _COMMAND
+    _COMMAND = list(argv)
+
+
 def command() -> str:
-    """The command line of this process, shell-quoted."""
-    return " ".join(shlex.quote(a) for a in [Path(sys.argv[0]).name, *sys.argv[1:]])
+    """The command line of this process (as set by the CLI), shell-quoted."""
+    argv = _COMMAND if _COMMAND is not None else [Path(sys.argv[0]).name, *sys.argv[1:]]
+    return " ".join(shlex.quote(a) for a in argv)
 
 
 def atomic_write_text(path: str | Path, text: str) -> None:

@@ -1,0 +1,59 @@
+"""The command line: outputs, provenance, clear errors."""
+import json
+
+import numpy as np
+import pytest
+
+from rheo import cli, scene
+from rheo.profile import Profile
+
+
+def test_solve_writes_profile_with_units_and_provenance(tmp_path, capsys):
+    out = tmp_path / "run"
+    assert cli.main(["solve", str(scene.default_path()), "--U", "0.054", "--out", str(out)]) == 0
+    text = (out / "profile.csv").read_text()
+    header = [ln for ln in text.splitlines() if not ln.startswith("#")][0]
+    for col in ("r [m]", "v [m/s]", "omega [rad/s]", "gammadot [1/s]", "mu [1]", "I [1]", "g [1/s]"):
+        assert col in header
+    prof = Profile.read_csv(out / "profile.csv")
+    assert prof["v"][0] == pytest.approx(0.054, rel=1e-8)
+    assert "numpy" in prof.meta["versions"] and "rheo" in prof.meta["command"]
+    assert "[geometry]" in prof.meta["scene_toml"]
+    assert (out / "profile.png").stat().st_size > 10_000
+    assert "1D solver" in capsys.readouterr().out
+
+
+def test_solve_model_switch_and_sweep(tmp_path, capsys):
+    out = tmp_path / "b"
+    assert cli.main(["solve", str(scene.default_path()), "--model", "bocquet", "--out", str(out)]) == 0
+    assert "Table 7.1" in capsys.readouterr().out
+    for U in ("0.017", "0.054", "0.17"):
+        prof = Profile.read_csv(out / f"U_{U}" / "profile.csv")
+        assert prof["v"][0] == pytest.approx(float(U))
+    assert (out / "profiles.png").exists()
+
+
+def test_bad_scene_is_a_one_line_error(tmp_path, capsys):
+    bad = tmp_path / "bad.toml"
+    bad.write_text(scene.default_path().read_text().replace("mu_s = 0.26", "mu_s = 1.5"))
+    assert cli.main(["solve", str(bad), "--out", str(tmp_path / "x")]) == 2
+    err = capsys.readouterr().err
+    assert "mu_s = 1.5" in err and "allowed" in err and "Traceback" not in err
+
+
+def test_help_on_every_command(capsys):
+    for argv in (["--help"], ["solve", "--help"], ["demo", "--help"]):
+        with pytest.raises(SystemExit) as e:
+            cli.main(argv)
+        assert e.value.code == 0
+    assert "scene" in capsys.readouterr().out
+
+
+def test_profile_round_trip(tmp_path):
+    prof = Profile({"r": np.linspace(1, 2, 5)}, {"v": np.arange(5.0), "v_se": np.ones(5)},
+                   meta={"scene": "x", "nested": {"a": 1}})
+    back = Profile.read_csv(prof.to_csv(tmp_path / "p.csv"))
+    assert np.array_equal(back["v"], prof["v"]) and back.units["v_se"] == "m/s"
+    assert back.meta["nested"] == {"a": 1}
+    with pytest.raises(KeyError, match="has: v, v_se"):
+        prof["T"]
