@@ -40,27 +40,29 @@ class Domain:
     def dim(self) -> int:
         return self.mesh.topology.dim
 
-    def place_node(self, r_star: float | None) -> None:
-        """1D only: move the vertex nearest to ``r_star`` onto it.
+    def place_nodes(self, radii) -> None:
+        """1D only: move the vertices nearest to ``radii`` onto them.
 
         The yield radius (mu = mu_s) is where g_loc and 1/xi^2 have a kink;
         a vertex there keeps every cell's integrand smooth, so quadrature and
-        the FE approximation keep their optimal order.  The map is piecewise
-        linear from the uniform reference grid, so node order never changes.
+        the FE approximation keep their optimal order.  The map from the
+        uniform reference grid is piecewise linear through the anchors, so
+        vertex order never changes.
         """
         if self._x0 is None:
             return
         a, b = self.r_in, self.r_out
-        x0 = self._x0
-        if r_star is None or not (a < r_star < b):
-            self.mesh.geometry.x[:, 0] = x0
-            return
         n = self.mesh.topology.index_map(0).size_global - 1
-        k = int(np.clip(round((r_star - a) / (b - a) * n), 1, n - 1))
-        s = a + (b - a) * k / n                     # reference vertex to move
-        x = np.where(x0 <= s, a + (x0 - a) * (r_star - a) / (s - a),
-                     r_star + (x0 - s) * (b - r_star) / (b - s))
-        self.mesh.geometry.x[:, 0] = x
+        anchors_ref, anchors = [a], [a]
+        for r_star in sorted(r for r in radii if a < r < b):
+            k = int(np.clip(round((r_star - a) / (b - a) * n), 1, n - 1))
+            s = a + (b - a) * k / n
+            if s > anchors_ref[-1] and r_star > anchors[-1] and s < b:
+                anchors_ref.append(s)
+                anchors.append(r_star)
+        anchors_ref.append(b)
+        anchors.append(b)
+        self.mesh.geometry.x[:, 0] = np.interp(self._x0, anchors_ref, anchors)
 
 
 def radial(r_in: float, r_out: float, cells: int, comm=MPI.COMM_SELF) -> Domain:

@@ -27,6 +27,8 @@ cost of an assembly and a sparse LU.
 """
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 
 from . import constitutive as law
@@ -43,6 +45,11 @@ class SolverError(RuntimeError):
 
     def __init__(self, message: str, history=()):
         self.history = list(history)
+        mu_i, mu_s = float(self.c["mu_i"].value), float(self.c["mu_s"].value)
+        if mu_i > mu_s and np.max(np.abs(self.u.x.array)) < 1e-12 * (mu_i - mu_s) / float(self.c["b"].value):
+            warnings.warn(f"gradient expansion at mu_i = {mu_i:g}: the steady solution is I = 0 "
+                          "(no flow); with these walls the yielded layer is too thin to sustain "
+                          "flow against the nonlocal term", RuntimeWarning, stacklevel=3)
         hist = ", ".join(f"{h:.3e}" for h in self.history) or "none recorded"
         super().__init__(f"{message}; residual history: [{hist}]")
 
@@ -122,10 +129,10 @@ class FluidityProblem:
             self._problem = fem.petsc.NonlinearProblem(
                 F, u, bcs=bcs, petsc_options_prefix=self._prefix,
                 petsc_options={"snes_type": "newtonls", "snes_linesearch_type": "bt",
-                               "snes_rtol": 1e-11, "snes_atol": 1e-30, "snes_stol": 0.0,
+                               # stop on the Newton step, not on a raw-unit residual
+                               "snes_rtol": 1e-14, "snes_atol": 1e-30, "snes_stol": 1e-13,
                                "snes_max_it": 60, "ksp_type": "preonly", "pc_type": "lu"})
             self._snes = self._problem.solver
-            self._snes.setConvergenceHistory()
             self.gammadot = law.shear_rate_from_I(u, c["d"], c["p"], c["rho_s"])
             self._I_guess = fem.Expression(
                 law.I_local_linear(self.mu, c["mu_s"], c["b"]), V.element.interpolation_points)
@@ -142,7 +149,11 @@ class FluidityProblem:
 
     def solve(self, mu_i: float | None = None, **values):
         """Solve for the fluidity (cooperative) or inertial number (gradient
-        expansion); returns the solution Function."""
+        expansion); returns the solution Function.
+
+        The returned Function (``self.u``) and the domain's vertex positions
+        are overwritten by the next solve: copy them to keep a solution.
+        """
         if mu_i is not None:
             values["mu_i"] = mu_i
         self.set(**values)
@@ -150,8 +161,7 @@ class FluidityProblem:
         mu_s = float(self.c["mu_s"].value)
         if self.law == "jop" and self.model == COOPERATIVE:
             law.check_jop(mu_i, mu_s, float(self.c["dmu"].value))
-        self.domain.place_node(law.yield_radius(self.domain.r_in, mu_i, mu_s)
-                               if mu_i > mu_s else None)
+        self.domain.place_nodes(self.kinks(mu_i))
         if self.model == COOPERATIVE:
             self._problem.solve()
         else:
@@ -161,11 +171,24 @@ class FluidityProblem:
             raise SolverError(f"{self.model}: non-finite solution at mu_i = {mu_i}")
         return self.u
 
+    def kinks(self, mu_i: float) -> list[float]:
+        """Radii where the source terms have a kink: the yield radius
+        (mu = mu_s) and, with a capped cooperativity length, the radii where
+        the cap switches on (mu = mu_s +- (A d / xi_max)^2)."""
+        mu_s = float(self.c["mu_s"].value)
+        levels = [mu_s]
+        if self.xi_max is not None and self.model == COOPERATIVE:
+            cap = (float(self.c["A"].value) * float(self.c["d"].value) / float(self.c["xi_max"].value)) ** 2
+            levels += [mu_s - cap, mu_s + cap]
+        r_in = self.domain.r_in
+        return sorted(r_in * np.sqrt(mu_i / m) for m in levels if 0 < m < mu_i)
+
     def _solve_newton(self):
         self.u.interpolate(self._I_guess)
         for bc in self.bcs:
             bc.set(self.u.x.array)
         self.u.x.scatter_forward()
+        self._snes.setConvergenceHistory(reset=True)
         self._problem.solve()
         reason = self._snes.getConvergedReason()
         history = self._snes.getConvergenceHistory()[0]
@@ -173,6 +196,11 @@ class FluidityProblem:
             raise SolverError(f"gradient expansion Newton did not converge (SNES reason {reason}) "
                               f"at mu_i = {float(self.c['mu_i'].value)}", history)
         self.history = list(history)
+        mu_i, mu_s = float(self.c["mu_i"].value), float(self.c["mu_s"].value)
+        if mu_i > mu_s and np.max(np.abs(self.u.x.array)) < 1e-12 * (mu_i - mu_s) / float(self.c["b"].value):
+            warnings.warn(f"gradient expansion at mu_i = {mu_i:g}: the steady solution is I = 0 "
+                          "(no flow); with these walls the yielded layer is too thin to sustain "
+                          "flow against the nonlocal term", RuntimeWarning, stacklevel=3)
 
     def omega_in(self) -> float:
         """Angular velocity of the inner wall (rad/s) for the current solution,
