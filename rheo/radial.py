@@ -119,6 +119,7 @@ class RadialSolver:
 
     def _fe_fields(self, mu_i):
         u = self.fe.solve(mu_i)
+        self.fe.warn_if_no_flow()
         x = self.fe.V.tabulate_dof_coordinates()[:, 0]
         order = np.argsort(x)
         r, values = x[order], u.x.array[order].copy()

@@ -1,0 +1,347 @@
+r"""Fully coupled velocity-fluidity solve for axisymmetric swirl flow (r-z).
+
+Steady flow in an annular or split-bottom cell whose velocity is the swirl
+:math:`u = v_\theta(r, z)` (meridional flow neglected: the swirl-only
+approximation of steady Couette and split-bottom flows).  The strain-rate
+vector and shear rate are
+
+.. math::
+    s = (\partial_r u - u/r,\ \partial_z u), \qquad \dot\gamma = |s| ,
+
+and the deviatoric stress is :math:`\tau = \eta s`.  The pressure is the
+lithostatic field :math:`p(z) = p_{top} + \rho_s \phi\, g_z (H - z)`.
+
+Nonlocal (Henann-Kamrin): :math:`\eta = p/g`, so :math:`\dot\gamma = \mu g` and
+:math:`\mu = |\tau|/p = \dot\gamma/g`; unknowns (u, g), with
+
+* momentum :math:`r^{-2}\partial_r(r^2\tau_{r\theta}) + \partial_z\tau_{z\theta} = 0`,
+  weak form :math:`\int \eta\, s(u)\cdot s(v)\, r = 0`;
+* fluidity :math:`\xi^2\nabla^2 g = g - g_{loc}(\mu, p)`, zero flux on walls.
+
+The fluidity is carried as :math:`\ell = \ln(g/g_*)`, :math:`g_* = \sqrt{p_{ref}/\rho_s}/d`:
+g > 0 by construction, and the equation, divided by g,
+:math:`-\nabla^2\ell - |\nabla\ell|^2 + \xi^{-2}(1 - g_{loc}/g) = 0`, is equally
+well scaled where g spans many decades.  Regularisation: :math:`g + \epsilon g_*`
+in :math:`\eta` and :math:`\mu`, and :math:`\dot\gamma_\epsilon = (\dot\gamma^2 +
+(\epsilon U/H)^2)^{1/2}` so that the Jacobian exists at rest; the result is
+insensitive to epsilon once small (tests).
+
+Local mu(I) (the A -> 0 limit): :math:`\eta = p\,\mu(I)/\dot\gamma` with one of
+four regularisations of the rigid limit, at shear-rate scale
+:math:`\delta = \epsilon U/H`:
+
+* ``bercovier_engelman``: :math:`\dot\gamma \to (\dot\gamma^2+\delta^2)^{1/2}` in :math:`\eta`;
+* ``papanastasiou``: yield part :math:`p\mu_s(1 - e^{-\dot\gamma/\delta})/\dot\gamma`;
+* ``capped``: :math:`\eta = \min(p\mu(I)/\dot\gamma,\ p\mu_s/\delta)`;
+* ``barker_gray``: the partially regularised law of Barker & Gray (2017),
+  :math:`\mu = \sqrt{\alpha/\ln(A_-/I)}` below :math:`I_N` (Jop law only),
+  plus the Bercovier-Engelman floor at :math:`\dot\gamma \to 0`.
+
+Globalisation: a start from a Newtonian swirl field, pseudo-transient
+continuation in the fluidity (switched evolution relaxation), then a steady
+Newton solve; non-convergence raises :class:`rheo.fluidity.SolverError` with
+the residual history.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import basix.ufl
+import numpy as np
+
+from . import constitutive as law
+from ._dolfinx import PETSc, dolfinx, ufl
+from .fluidity import SolverError
+
+fem = dolfinx.fem
+REGULARISATIONS = ("bercovier_engelman", "papanastasiou", "capped", "barker_gray")
+
+
+@dataclass
+class Walls:
+    """Boundary conditions by physical-tag name.
+
+    velocity : tag -> angular velocity Omega (rad/s) of a rigid wall, u = Omega r.
+        Tags not listed are traction-free (frictionless walls, free surface).
+    """
+    velocity: dict = field(default_factory=dict)
+
+
+@dataclass
+class Load:
+    """Pressure field p(z) = p_top + rho_s phi gravity (depth - z) (Pa)."""
+    p_top: float
+    depth: float
+    rho_s: float
+    gravity: float = 0.0
+    phi: float = 0.6
+
+    @property
+    def p_ref(self) -> float:
+        """Pressure scale (Pa): the larger of the top load and the base weight."""
+        return max(self.p_top, self.rho_s * self.phi * self.gravity * self.depth)
+
+    def __call__(self, z):
+        return self.p_top + self.rho_s * self.phi * self.gravity * (self.depth - z)
+
+
+def _barker_gray_mu(I, p):
+    """Partially regularised Jop law after Barker & Gray (2017): below I_N,
+    mu = sqrt(alpha / ln(A_- / I)), which tends to 0 as I -> 0 (so the
+    viscosity stays finite) and keeps the system well posed.  alpha and A_-
+    are chosen here for C1 continuity with the Jop law at I_N (default
+    I0/10, scene key ``I_N``), a simplification of their eq. (6.6) fit."""
+    mu_s, dmu, I0 = p["mu_s"], p["dmu"], p["I0"]
+    I_N = p.get("I_N", 0.1 * I0)
+    mu_N = law.mu_jop(I_N, mu_s, dmu, I0)
+    slope_N = dmu * I0 / (I0 + I_N) ** 2                  # d mu / dI of the Jop law at I_N
+    alpha = mu_N**3 / (2.0 * I_N * slope_N)               # matches the slope
+    A_minus = I_N * np.exp(alpha / mu_N**2)               # matches the value
+    low = ufl.sqrt(alpha / ufl.ln(A_minus / ufl.max_value(I, 1e-300)))
+    return ufl.conditional(ufl.lt(I, I_N), low, law.mu_jop(I, mu_s, dmu, I0))
+
+
+class SwirlProblem:
+    """Compiled coupled problem on a :class:`meshes.tagged.TaggedMesh` of the
+    r-z half-section (x = r, y = z).
+
+    Parameters
+    ----------
+    tagged : TaggedMesh from :func:`meshes.axisymmetric`
+    model : "cooperative" or "local"
+    params : model parameters (mu_s, b or dmu/I0, A; see docs/scene.md)
+    d : grain diameter (m)
+    load : :class:`Load`
+    walls : :class:`Walls`
+    U_ref : velocity scale (m/s), e.g. the fastest wall speed
+    degree : Lagrange degree of u and g
+    eps : regularisation (dimensionless)
+    regularisation : for ``model = "local"``, one of :data:`REGULARISATIONS`
+    """
+
+    def __init__(self, tagged, model: str, params: dict, *, d: float, load: Load, walls: Walls,
+                 U_ref: float, degree: int = 2, eps: float = 1e-6,
+                 regularisation: str = "bercovier_engelman"):
+        if model not in ("cooperative", "local"):
+            raise ValueError(f"model = {model!r}: the coupled solver takes cooperative or local")
+        if model == "local" and regularisation not in REGULARISATIONS:
+            raise ValueError(f"regularisation = {regularisation!r}: allowed {', '.join(REGULARISATIONS)}")
+        if regularisation == "barker_gray" and model == "local" and params.get("mu_I") != "jop":
+            raise ValueError("regularisation = 'barker_gray': defined for the Jop law (give dmu, I0)")
+        if params.get("fluidity_bc", "zero_flux") != "zero_flux" and model == "cooperative":
+            raise ValueError(f"fluidity_bc = {params['fluidity_bc']!r}: the coupled solver takes "
+                             "'zero_flux'; g = 0 on a wall makes the viscosity p/g infinite there "
+                             "(the 1D prescribed-stress solver handles the seed's g = 0 walls)")
+        msh = tagged.mesh
+        self.tagged, self.model, self.walls, self.load = tagged, model, walls, load
+        self.U_ref, self.d = U_ref, d
+        rho_s = load.rho_s
+        self.g_star = float(np.sqrt(load.p_ref / rho_s) / d)
+        el = basix.ufl.element("Lagrange", msh.basix_cell(), degree)
+        nonlocal_ = model == "cooperative"
+        self.W = fem.functionspace(msh, basix.ufl.mixed_element([el, el]) if nonlocal_ else el)
+        self.w = fem.Function(self.W)
+        self._w_old = fem.Function(self.W)
+        self.Vu = self.W.sub(0).collapse()[0] if nonlocal_ else self.W
+
+        def const(val):
+            return fem.Constant(msh, PETSc.ScalarType(val))
+
+        self.c = {"eps": const(eps), "inv_dtau": const(0.0)}
+        x = ufl.SpatialCoordinate(msh)
+        r, z = x[0], x[1]
+        H = load.depth
+        p = load(z)
+        dx = ufl.Measure("dx", domain=msh, metadata={"quadrature_degree": 2 * degree + 2})
+        if nonlocal_:
+            u_hat, ell = ufl.split(self.w)
+            v, q = ufl.TestFunctions(self.W)
+        else:
+            u_hat, v = self.w, ufl.TestFunction(self.W)
+        u = U_ref * u_hat
+        s = ufl.as_vector((u.dx(0) - u / r, u.dx(1)))
+        s_v = ufl.as_vector((v.dx(0) - v / r, v.dx(1)))
+        delta = self.c["eps"] * U_ref / H                        # shear-rate floor (1/s)
+        gd = ufl.sqrt(ufl.inner(s, s) + delta**2)
+        self.gammadot_expr = gd
+        lp = {k: params[k] for k in ("mu_s", "b", "dmu", "I0") if k in params}
+        lp["mu_I"] = params.get("mu_I", "linear")
+
+        if nonlocal_:
+            g = self.g_star * ufl.exp(ell)
+            g_eps = g + self.g_star * self.c["eps"]
+            eta = p / g_eps
+            mu = gd / g_eps
+            k = law.inv_xi_squared(mu, params["mu_s"], params["A"], d, params.get("xi_max"))
+            g_loc = law.g_local(mu, p, rho_s, d, lp)
+            F_g = (ufl.inner(ufl.grad(ell), ufl.grad(q)) - ufl.inner(ufl.grad(ell), ufl.grad(ell)) * q
+                   + k * (1.0 - g_loc / g) * q
+                   + self.c["inv_dtau"] * (ell - ufl.split(self._w_old)[1]) * q) * H**2 * r * dx
+            self.g_expr, self.mu_expr = g, mu
+        else:
+            eta = self._local_viscosity(gd, ufl.sqrt(ufl.inner(s, s)), p, rho_s, d, lp,
+                                        delta, regularisation)
+            F_g = 0
+            self.mu_expr = eta * gd / p
+            self.g_expr = None
+        # momentum, scaled by p_ref U_ref / H^2 per unit volume
+        F_u = (eta / load.p_ref) * (H / U_ref) * ufl.inner(s, s_v) * H * r * dx
+        self.F = F_u + F_g
+        self.eta_expr = eta
+
+        fdim = msh.topology.dim - 1
+        self.bcs = []
+        for name, omega in walls.velocity.items():
+            val = fem.Function(self.Vu)
+            val.interpolate(lambda X, o=float(omega / U_ref): o * X[0])
+            if nonlocal_:
+                dofs = fem.locate_dofs_topological((self.W.sub(0), self.Vu), fdim, tagged.facets(name))
+                self.bcs.append(fem.dirichletbc(val, dofs, self.W.sub(0)))
+            else:
+                dofs = fem.locate_dofs_topological(self.W, fdim, tagged.facets(name))
+                self.bcs.append(fem.dirichletbc(val, dofs))
+        self.problem = fem.petsc.NonlinearProblem(
+            self.F, self.w, bcs=self.bcs, petsc_options_prefix=f"rheo_swirl_{id(self)}_",
+            petsc_options={"snes_type": "newtonls", "snes_linesearch_type": "bt",
+                           "snes_rtol": 1e-10, "snes_atol": 1e-13, "snes_max_it": 60,
+                           "ksp_type": "preonly", "pc_type": "lu",
+                           "pc_factor_mat_solver_type": "mumps"})
+        self.snes = self.problem.solver
+        self._F_form = fem.form(self.F)
+        self.history: list = []
+
+    @staticmethod
+    def _local_viscosity(gd, gd_raw, p, rho_s, d, lp, delta, kind):
+        """Effective viscosity p mu(I)/gammadot of the local law, regularised."""
+        def mu_of(rate):
+            I = law.inertial_number(rate, d, p, rho_s)
+            if kind == "barker_gray":
+                return _barker_gray_mu(I, lp)
+            if lp["mu_I"] == "jop":
+                return law.mu_jop(I, lp["mu_s"], lp["dmu"], lp["I0"])
+            return law.mu_linear(I, lp["mu_s"], lp["b"])
+
+        if kind in ("bercovier_engelman", "barker_gray"):
+            return p * mu_of(gd) / gd
+        rate_part = p * (mu_of(gd) - lp["mu_s"]) / gd                # smooth, finite at rest
+        if kind == "papanastasiou":
+            return p * lp["mu_s"] * (1.0 - ufl.exp(-gd / delta)) / gd + rate_part
+        return ufl.min_value(p * lp["mu_s"] / gd_raw, p * lp["mu_s"] / delta) + rate_part  # capped
+
+    # ------------------------------------------------------------------ start
+    def newtonian_start(self, mu0: float | None = None):
+        """Initial guess: the swirl field of a uniform viscosity (one linear
+        solve with the same wall conditions) and, for the nonlocal model, the
+        fluidity that makes it flow at stress ratio mu0 (default 0.3):
+        g0 = gammadot / mu0."""
+        msh = self.W.mesh
+        Vu = self.Vu
+        uh, v = ufl.TrialFunction(Vu), ufl.TestFunction(Vu)
+        r = ufl.SpatialCoordinate(msh)[0]
+        a = ((uh.dx(0) - uh / r) * (v.dx(0) - v / r) + uh.dx(1) * v.dx(1)) * r * ufl.dx
+        L = fem.Constant(msh, PETSc.ScalarType(0.0)) * v * ufl.dx
+        fdim = msh.topology.dim - 1
+        bcs = []
+        for name, omega in self.walls.velocity.items():
+            val = fem.Function(Vu)
+            val.interpolate(lambda X, o=float(omega / self.U_ref): o * X[0])
+            bcs.append(fem.dirichletbc(val, fem.locate_dofs_topological(Vu, fdim, self.tagged.facets(name))))
+        u0 = fem.petsc.LinearProblem(a, L, bcs=bcs, petsc_options_prefix=f"rheo_swirl0_{id(self)}_",
+                                     petsc_options={"ksp_type": "preonly", "pc_type": "lu",
+                                                    "pc_factor_mat_solver_type": "mumps"}).solve()
+        if self.model == "local":
+            self.w.x.array[:] = u0.x.array
+            return
+        mu0 = mu0 or 0.3
+        gd0 = ufl.sqrt((u0.dx(0) - u0 / r) ** 2 + u0.dx(1) ** 2) * self.U_ref
+        ell0 = fem.Function(Vu)
+        ell0.interpolate(fem.Expression(ufl.ln(ufl.max_value(gd0 / mu0 / self.g_star, 1e-9)),
+                                        Vu.element.interpolation_points))
+        self.w.sub(0).interpolate(u0)
+        self.w.sub(1).interpolate(ell0)
+        self.w.x.scatter_forward()
+
+    def set_initial(self, u_of_r, g_of_r=None):
+        """Initial guess from radial profiles u(r) (m/s) and g(r) (1/s)."""
+        if self.model == "local":
+            self.w.interpolate(lambda X: u_of_r(X[0]) / self.U_ref)
+            return
+        self.w.sub(0).interpolate(lambda X: u_of_r(X[0]) / self.U_ref)
+        self.w.sub(1).interpolate(lambda X: np.log(np.maximum(g_of_r(X[0]) / self.g_star, 1e-12)))
+        self.w.x.scatter_forward()
+
+    # ------------------------------------------------------------------ solve
+    def _newton(self, label):
+        self.snes.setConvergenceHistory(reset=True)
+        self.problem.solve()
+        reason = self.snes.getConvergedReason()
+        hist = [float(h) for h in self.snes.getConvergenceHistory()[0]]
+        self.history.append((label, hist))
+        return reason > 0, hist
+
+    def _steady_residual(self) -> float:
+        saved = float(self.c["inv_dtau"].value)
+        self.c["inv_dtau"].value = 0.0
+        b = fem.petsc.assemble_vector(self._F_form)
+        b.ghostUpdate(addv=PETSc.InsertMode.ADD, mode=PETSc.ScatterMode.REVERSE)
+        fem.petsc.set_bc(b, self.bcs, self.w.x.petsc_vec, -1.0)
+        self.c["inv_dtau"].value = saved
+        return b.norm()
+
+    def solve(self, eps: float | None = None, inv_dtau0: float = 100.0, max_steps: int = 100,
+              verbose: bool = False):
+        """Steady solve.  Pseudo-time steps in the fluidity (each a Newton
+        solve with inv_dtau (l - l_old) added) while inv_dtau shrinks with the
+        steady residual, then a final steady Newton solve."""
+        if eps is not None:
+            self.c["eps"].value = eps
+        if not np.any(self.w.x.array):
+            self.newtonian_start()
+        self.history = []
+        if self.model == "cooperative":
+            inv_dtau, first, last = inv_dtau0, None, None
+            for step in range(max_steps):
+                self._w_old.x.array[:] = self.w.x.array
+                self.c["inv_dtau"].value = inv_dtau
+                ok, hist = self._newton(f"pseudo-time {step}: 1/dtau = {inv_dtau:.2e}")
+                if not ok:
+                    self.w.x.array[:] = self._w_old.x.array
+                    inv_dtau *= 10.0
+                    continue
+                res = self._steady_residual()
+                if verbose:
+                    print(f"  pseudo-time {step}: 1/dtau = {inv_dtau:.2e}, {len(hist) - 1} Newton its, "
+                          f"steady residual {res:.3e}")
+                first = res if first is None else first
+                if last is not None:
+                    inv_dtau *= min(max(res / last, 0.05), 2.0)
+                last = res
+                if inv_dtau < 1e-6 or res < 1e-8 * first or len(hist) <= 2:
+                    break
+            self.c["inv_dtau"].value = 0.0
+        ok, hist = self._newton("steady Newton")
+        if verbose:
+            print(f"  steady Newton: {len(hist) - 1} its, |F| {hist[0]:.3e} -> {hist[-1]:.3e}")
+        if not ok or not np.all(np.isfinite(self.w.x.array)):
+            raise SolverError(f"coupled swirl solve ({self.model}) did not converge: SNES reason "
+                              f"{self.snes.getConvergedReason()}", hist)
+        return self.w
+
+    # ------------------------------------------------------------------ output
+    def fields(self) -> dict:
+        """Current solution as collapsed Functions: v (m/s), g (1/s), gammadot
+        (1/s), mu (1), on the velocity space."""
+        Vu = self.Vu
+        u_hat = self.w.sub(0).collapse() if self.model == "cooperative" else self.w
+        out = {}
+        v = fem.Function(Vu, name="v")
+        v.x.array[:] = self.U_ref * u_hat.x.array
+        out["v"] = v
+        exprs = {"gammadot": self.gammadot_expr, "mu": self.mu_expr}
+        if self.g_expr is not None:
+            exprs["g"] = self.g_expr
+        for name, expr in exprs.items():
+            f = fem.Function(Vu, name=name)
+            f.interpolate(fem.Expression(expr, Vu.element.interpolation_points))
+            out[name] = f
+        return out
