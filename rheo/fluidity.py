@@ -45,19 +45,6 @@ class SolverError(RuntimeError):
 
     def __init__(self, message: str, history=()):
         self.history = list(history)
-        mu_i, mu_s = float(self.c["mu_i"].value), float(self.c["mu_s"].value)
-        # I = 0 always solves the gradient expansion; below a nonlocal threshold
-        # it is the only solution even though mu_i > mu_s
-        self.no_flow = bool(mu_i > mu_s and np.max(np.abs(self.u.x.array))
-                            < 1e-12 * (mu_i - mu_s) / float(self.c["b"].value))
-
-    def warn_if_no_flow(self) -> None:
-        """Warn when the last gradient-expansion solve found only I = 0 above yield."""
-        if getattr(self, "no_flow", False):
-            warnings.warn(f"gradient expansion at mu_i = {float(self.c['mu_i'].value):g}: the "
-                          "steady solution is I = 0 (no flow); with these walls the yielded "
-                          "layer is too thin to sustain flow against the nonlocal term",
-                          RuntimeWarning, stacklevel=3)
         hist = ", ".join(f"{h:.3e}" for h in self.history) or "none recorded"
         super().__init__(f"{message}; residual history: [{hist}]")
 

@@ -79,3 +79,16 @@ def test_mesh_sizes_from_10_to_1e4_cells(seed_scene, cells):
     v_ref = radial.RadialSolver(fine).solve(mu_i=0.33)["v"][0]
     assert np.isfinite(v)
     assert abs(v / v_ref - 1) < 5.0 / cells**2 + 1e-9
+
+
+def test_gradient_expansion_no_flow_warns_and_non_convergence_raises(seed_scene):
+    """I = 0 is always a solution; when it is the only one the user is told.
+    A Newton solve that cannot converge raises with its residual history."""
+    sc = seed_scene.with_model("gradient_expansion", b=0.956, nu_l=1.0, fluidity_bc="zero_flux")
+    with pytest.warns(RuntimeWarning, match="no flow"):
+        radial.RadialSolver(sc).solve(mu_i=0.27)
+    solver = radial.RadialSolver(seed_scene.with_model("gradient_expansion", b=0.956, nu_l=0.243))
+    solver.fe._snes.setTolerances(max_it=1)
+    from rheo.fluidity import SolverError
+    with pytest.raises(SolverError, match="residual history: \\[[0-9]"):
+        solver.solve(mu_i=0.33)
