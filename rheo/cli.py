@@ -36,31 +36,67 @@ def _cases(sc, U=None, mu_i=None):
     return [("mu_i", sc.loading.mu_i)]
 
 
-def solve_scene(sc, out: Path, dim: int = 1, U=None, mu_i=None, quiet=False):
-    """Solve every loading case of a scene; write profile CSV/PNG; return profiles."""
-    from .figures import overlay
+def choose_solver(sc, dim: int | None = None) -> tuple[str, str]:
+    """Which solver a scene needs, and why (printed): model only what the scene requires."""
+    choice = sc.numerics.solver
+    if dim == 2:
+        return "annulus", "2D annulus solve, requested with --dim 2"
     if dim == 1:
+        return "radial", "1D radial solve, requested with --dim 1"
+    if choice != "auto":
+        return choice, f"[numerics] solver = {choice!r}"
+    if sc.boundary.needs_rz or sc.loading.gravity > 0:
+        why = [f"base = {sc.boundary.base}" if sc.boundary.base != "frictionless" else "",
+               f"top = {sc.boundary.top}" if sc.boundary.top != "load" else "",
+               f"gravity = {sc.loading.gravity:g} m/s^2" if sc.loading.gravity > 0 else ""]
+        return "axisymmetric", "r-z coupled solve: " + ", ".join(w for w in why if w)
+    return "radial", "1D radial solve: axisymmetric steady scene with prescribed Couette stress"
+
+
+def solve_scene(sc, out: Path, dim: int | None = None, U=None, mu_i=None, quiet=False):
+    """Solve every loading case of a scene; write profile CSV/PNG; return profiles."""
+    from .figures import overlay, rz_field
+    kind, why = choose_solver(sc, dim)
+    if not quiet:
+        print(f"{sc.name}: {sc.model.name} model, {why}")
+    if kind == "radial":
         from .radial import RadialSolver
         solver = RadialSolver(sc)
-        why = "axisymmetric steady scene with prescribed Couette stress"
-    else:
+    elif kind == "annulus":
         from .annulus import AnnulusSolver
         solver = AnnulusSolver(sc)
-        why = "requested with --dim 2"
-    if not quiet:
-        print(f"{sc.name}: {sc.model.name} model, {dim}D solver ({why})")
+    else:
+        from .axisymmetric import AxisymmetricSolver, shear_zone
+        solver = AxisymmetricSolver(sc)
     cases = _cases(sc, U, mu_i)
     profiles = []
-    for kind, value in cases:
-        prof = solver.solve(**{kind: value})
-        prof.meta["title"] = f"{sc.name}: {sc.model.name}, {kind} = {value:g}"
-        where = out if len(cases) == 1 else out / f"{kind}_{value:g}"
+    for case, value in cases:
+        where = out if len(cases) == 1 else out / f"{case}_{value:g}"
+        title = f"{sc.name}: {sc.model.name}, {case} = {value:g}"
+        if kind == "axisymmetric":
+            if case != "U":
+                raise SceneError("[loading] mu_i: the r-z solver imposes wall speeds; give U")
+            res = solver.solve(value)
+            prof = res["mid"]
+            if sc.boundary.base == "split":
+                surf = res["surface"]
+                zone = shear_zone(surf.r, surf["omega"], value / sc.geometry.split_radius)
+                prof.meta["shear_zone"] = surf.meta["shear_zone"] = zone
+                surf.to_csv(where / "surface_profile.csv")
+                surf.plot(where / "surface_profile.png", title=title + " (surface)")
+            res["rz"].to_csv(where / "rz.csv")
+            rz_field(res["rz"], where / "rz_v.png", "v", title)
+            solver.write_fields(res["fields"], where / "fields.xdmf")
+        else:
+            prof = solver.solve(**{case: value})
+        prof.meta["title"] = title
         prof.to_csv(where / "profile.csv")
         prof.plot(where / "profile.png")
         profiles.append(prof)
         if not quiet:
-            print(f"  {kind} = {value:g}: mu_i = {prof.meta['mu_i']}, U = {prof.meta['U']:.6g} m/s "
-                  f"-> {where / 'profile.csv'}")
+            extra = f", shear zone {prof.meta['shear_zone']}" if "shear_zone" in prof.meta else ""
+            print(f"  {case} = {value:g}: mu_i = {prof.meta.get('mu_i')}, U = {prof.meta['U']:.6g} m/s"
+                  f"{extra} -> {where / 'profile.csv'}")
     if len(cases) > 1:
         overlay(profiles, out / "profiles.png", labels=[f"{k} = {v:g}" for k, v in cases])
     return profiles
@@ -106,14 +142,14 @@ def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="rheo", description=__doc__.splitlines()[0])
     sub = ap.add_subparsers(dest="command", required=True)
 
-    s = sub.add_parser("solve", help="solve a scene's rheology model (1D radial by default)",
+    s = sub.add_parser("solve", help="solve a scene (the solver the scene needs: 1D radial, 2D annulus or r-z)",
                        description="Solve a scene; writes profile.csv and profile.png per case.")
     s.add_argument("scene", help="scene TOML file")
     s.add_argument("--model", choices=MODELS, help="override the scene's model "
                    "(missing parameters from the seed's Table 7.1)")
     s.add_argument("--out", help="output directory (default results/<scene>/<model>)")
-    s.add_argument("--dim", type=int, choices=(1, 2), default=1,
-                   help="1: radial solve (axisymmetric scenes); 2: gmsh annulus")
+    s.add_argument("--dim", type=int, choices=(1, 2), default=None,
+                   help="force 1: radial or 2: gmsh annulus (default: what the scene needs)")
     g = s.add_mutually_exclusive_group()
     g.add_argument("--U", type=float, nargs="+", help="inner-wall speed(s), m/s (override)")
     g.add_argument("--mu-i", type=float, dest="mu_i", help="stress ratio at the inner wall (override)")
@@ -125,13 +161,23 @@ def build_parser() -> argparse.ArgumentParser:
     d.add_argument("--out", default="results/demo", help="output directory")
     d.set_defaults(func=cmd_demo)
 
-    try:
-        from dem.cli import add_parser as add_dem
-    except ImportError:
-        add_dem = None
-    if add_dem is not None:
-        add_dem(sub)
+    # sub-tools with their own parsers: everything after the word is theirs
+    for name, text in (("dem", "DEM (LIGGGHTS) runs of a scene: rheo dem run SCENE.toml ..."),
+                       ("cg", "coarse-grain DEM dumps into profiles: rheo cg DUMP_GLOB ...")):
+        t = sub.add_parser(name, help=text, add_help=False)
+        t.add_argument("rest", nargs=argparse.REMAINDER)
+        t.set_defaults(func=_delegate(name))
     return ap
+
+
+def _delegate(name):
+    def run(args):
+        if name == "dem":
+            from dem.cli import cli_dem
+            return cli_dem(args.rest)
+        from dem.cg.cli import cli_cg
+        return cli_cg(args.rest)
+    return run
 
 
 def main(argv=None) -> int:

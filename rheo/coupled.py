@@ -32,7 +32,8 @@ four regularisations of the rigid limit, at shear-rate scale
 
 * ``bercovier_engelman``: :math:`\dot\gamma \to (\dot\gamma^2+\delta^2)^{1/2}` in :math:`\eta`;
 * ``papanastasiou``: yield part :math:`p\mu_s(1 - e^{-\dot\gamma/\delta})/\dot\gamma`;
-* ``capped``: :math:`\eta = \min(p\mu(I)/\dot\gamma,\ p\mu_s/\delta)`;
+* ``capped``: :math:`\eta = \min(p\mu_s/\dot\gamma,\ p\mu_s/\delta)` + rate part, the
+  minimum taken as a smooth 4-norm (a hard min stalls Newton);
 * ``barker_gray``: the partially regularised law of Barker & Gray (2017),
   :math:`\mu = \sqrt{\alpha/\ln(A_-/I)}` below :math:`I_N` (Jop law only),
   plus the Bercovier-Engelman floor at :math:`\dot\gamma \to 0`.
@@ -61,8 +62,9 @@ REGULARISATIONS = ("bercovier_engelman", "papanastasiou", "capped", "barker_gray
 class Walls:
     """Boundary conditions by physical-tag name.
 
-    velocity : tag -> angular velocity Omega (rad/s) of a rigid wall, u = Omega r.
-        Tags not listed are traction-free (frictionless walls, free surface).
+    velocity : tag -> angular velocity Omega (rad/s) of a rigid wall, u = Omega r,
+        or a callable X -> u (m/s) at points X (3, n).  Tags not listed are
+        traction-free (frictionless walls, free surface).
     """
     velocity: dict = field(default_factory=dict)
 
@@ -83,6 +85,13 @@ class Load:
 
     def __call__(self, z):
         return self.p_top + self.rho_s * self.phi * self.gravity * (self.depth - z)
+
+
+def _wall_values(omega, U_ref):
+    """Interpolation callable of the scaled wall velocity u/U_ref."""
+    if callable(omega):
+        return lambda X: omega(X) / U_ref
+    return lambda X: float(omega) / U_ref * X[0]
 
 
 def _barker_gray_mu(I, p):
@@ -115,15 +124,24 @@ class SwirlProblem:
     walls : :class:`Walls`
     U_ref : velocity scale (m/s), e.g. the fastest wall speed
     degree : Lagrange degree of u and g
-    eps : regularisation (dimensionless)
+    eps : regularisation (dimensionless); default 1e-8 for the nonlocal model
+        (results change by ~eps relative) and 1e-4 for the local law
     regularisation : for ``model = "local"``, one of :data:`REGULARISATIONS`
+    sources : optional (f_u, f_g), callables (r, z) -> UFL expressions added to
+        the right-hand sides of the strong momentum (N/m^3) and fluidity
+        (1/(s m^2), for -lap g + (g - g_loc)/xi^2) equations: manufactured
+        solutions
     """
 
     def __init__(self, tagged, model: str, params: dict, *, d: float, load: Load, walls: Walls,
-                 U_ref: float, degree: int = 2, eps: float = 1e-6,
-                 regularisation: str = "bercovier_engelman"):
+                 U_ref: float, degree: int = 2, eps: float | None = None,
+                 regularisation: str = "bercovier_engelman", sources=None):
         if model not in ("cooperative", "local"):
             raise ValueError(f"model = {model!r}: the coupled solver takes cooperative or local")
+        if degree < 2:
+            raise ValueError(f"degree = {degree!r}: the coupled solver takes degree >= 2 (with P1 "
+                             "the shear rate is cellwise constant and manufactured-solution "
+                             "errors do not converge monotonically)")
         if model == "local" and regularisation not in REGULARISATIONS:
             raise ValueError(f"regularisation = {regularisation!r}: allowed {', '.join(REGULARISATIONS)}")
         if regularisation == "barker_gray" and model == "local" and params.get("mu_I") != "jop":
@@ -147,6 +165,8 @@ class SwirlProblem:
         def const(val):
             return fem.Constant(msh, PETSc.ScalarType(val))
 
+        if eps is None:                  # see the module docstring and tests/test_coupled.py
+            eps = 1e-8 if nonlocal_ else 1e-4
         self.c = {"eps": const(eps), "inv_dtau": const(0.0)}
         x = ufl.SpatialCoordinate(msh)
         r, z = x[0], x[1]
@@ -174,18 +194,22 @@ class SwirlProblem:
             mu = gd / g_eps
             k = law.inv_xi_squared(mu, params["mu_s"], params["A"], d, params.get("xi_max"))
             g_loc = law.g_local(mu, p, rho_s, d, lp)
+            f_g = 0.0 if sources is None else sources[1](r, z) / g
             F_g = (ufl.inner(ufl.grad(ell), ufl.grad(q)) - ufl.inner(ufl.grad(ell), ufl.grad(ell)) * q
-                   + k * (1.0 - g_loc / g) * q
+                   + k * (1.0 - g_loc / g) * q - f_g * q
                    + self.c["inv_dtau"] * (ell - ufl.split(self._w_old)[1]) * q) * H**2 * r * dx
             self.g_expr, self.mu_expr = g, mu
         else:
-            eta = self._local_viscosity(gd, ufl.sqrt(ufl.inner(s, s)), p, rho_s, d, lp,
-                                        delta, regularisation)
+            # capped law: the cap must bind, so its own rate keeps only a tiny floor
+            gd_cap = ufl.sqrt(ufl.inner(s, s) + (1e-3 * delta) ** 2)
+            eta = self._local_viscosity(gd, gd_cap, p, rho_s, d, lp, delta, regularisation)
             F_g = 0
             self.mu_expr = eta * gd / p
             self.g_expr = None
         # momentum, scaled by p_ref U_ref / H^2 per unit volume
         F_u = (eta / load.p_ref) * (H / U_ref) * ufl.inner(s, s_v) * H * r * dx
+        if sources is not None:
+            F_u = F_u - sources[0](r, z) * v * H**2 / (load.p_ref * U_ref) * r * dx
         self.F = F_u + F_g
         self.eta_expr = eta
 
@@ -193,7 +217,7 @@ class SwirlProblem:
         self.bcs = []
         for name, omega in walls.velocity.items():
             val = fem.Function(self.Vu)
-            val.interpolate(lambda X, o=float(omega / U_ref): o * X[0])
+            val.interpolate(_wall_values(omega, U_ref))
             if nonlocal_:
                 dofs = fem.locate_dofs_topological((self.W.sub(0), self.Vu), fdim, tagged.facets(name))
                 self.bcs.append(fem.dirichletbc(val, dofs, self.W.sub(0)))
@@ -203,7 +227,8 @@ class SwirlProblem:
         self.problem = fem.petsc.NonlinearProblem(
             self.F, self.w, bcs=self.bcs, petsc_options_prefix=f"rheo_swirl_{id(self)}_",
             petsc_options={"snes_type": "newtonls", "snes_linesearch_type": "bt",
-                           "snes_rtol": 1e-10, "snes_atol": 1e-13, "snes_max_it": 60,
+                           "snes_rtol": 1e-10, "snes_atol": 1e-13, "snes_stol": 1e-12,
+                           "snes_max_it": 60,
                            "ksp_type": "preonly", "pc_type": "lu",
                            "pc_factor_mat_solver_type": "mumps"})
         self.snes = self.problem.solver
@@ -226,7 +251,10 @@ class SwirlProblem:
         rate_part = p * (mu_of(gd) - lp["mu_s"]) / gd                # smooth, finite at rest
         if kind == "papanastasiou":
             return p * lp["mu_s"] * (1.0 - ufl.exp(-gd / delta)) / gd + rate_part
-        return ufl.min_value(p * lp["mu_s"] / gd_raw, p * lp["mu_s"] / delta) + rate_part  # capped
+        # capped: eta = min(p mu_s/gammadot, p mu_s/delta) as a smooth 4-norm minimum
+        # (a hard min has a kink on which Newton stalls)
+        raw, cap = p * lp["mu_s"] / gd_raw, p * lp["mu_s"] / delta
+        return (raw**-4 + cap**-4) ** -0.25 + rate_part
 
     # ------------------------------------------------------------------ start
     def newtonian_start(self, mu0: float | None = None):
@@ -244,7 +272,7 @@ class SwirlProblem:
         bcs = []
         for name, omega in self.walls.velocity.items():
             val = fem.Function(Vu)
-            val.interpolate(lambda X, o=float(omega / self.U_ref): o * X[0])
+            val.interpolate(_wall_values(omega, self.U_ref))
             bcs.append(fem.dirichletbc(val, fem.locate_dofs_topological(Vu, fdim, self.tagged.facets(name))))
         u0 = fem.petsc.LinearProblem(a, L, bcs=bcs, petsc_options_prefix=f"rheo_swirl0_{id(self)}_",
                                      petsc_options={"ksp_type": "preonly", "pc_type": "lu",
@@ -319,6 +347,18 @@ class SwirlProblem:
                 if inv_dtau < 1e-6 or res < 1e-8 * first or len(hist) <= 2:
                     break
             self.c["inv_dtau"].value = 0.0
+        else:
+            # viscoplastic local law: continuation in the regularisation, largest first
+            target = float(self.c["eps"].value)
+            path = list(10.0 ** np.arange(1.0, np.log10(target) - 1e-9, -0.5))
+            for e in path:
+                self.c["eps"].value = e
+                ok, hist = self._newton(f"continuation eps = {e:.0e}")
+                if verbose:
+                    print(f"  eps = {e:.0e}: {len(hist) - 1} Newton its")
+                if not ok:
+                    raise SolverError(f"local mu(I) continuation failed at eps = {e:g}", hist)
+            self.c["eps"].value = target
         ok, hist = self._newton("steady Newton")
         if verbose:
             print(f"  steady Newton: {len(hist) - 1} its, |F| {hist[0]:.3e} -> {hist[-1]:.3e}")

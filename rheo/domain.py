@@ -125,3 +125,28 @@ def evaluate(u, points: np.ndarray, tol: float = 0.0) -> np.ndarray:
                              f"(tolerance {tol:.3e} m)")
         cells[outside] = near
     return u.eval(points, cells).reshape(len(points), -1)
+
+
+def evaluate_global(u, points: np.ndarray) -> np.ndarray:
+    """Scalar Function values at points anywhere in a distributed mesh: each
+    rank evaluates the points in its cells, the results are summed over ranks
+    (a point on a partition boundary is averaged).  Raises for a point that no
+    rank contains."""
+    mesh = u.function_space.mesh
+    tdim = mesh.topology.dim
+    tree = dolfinx.geometry.bb_tree(mesh, tdim)
+    cand = dolfinx.geometry.compute_collisions_points(tree, points)
+    hits = dolfinx.geometry.compute_colliding_cells(mesh, cand, points)
+    found = np.array([len(hits.links(i)) > 0 for i in range(len(points))])
+    vals = np.zeros(len(points))
+    if found.any():
+        idx = np.flatnonzero(found)
+        cells = np.array([hits.links(i)[0] for i in idx], dtype=np.int32)
+        vals[idx] = u.eval(points[idx], cells)[:, 0]
+    comm = mesh.comm
+    total = comm.allreduce(vals, op=MPI.SUM)
+    count = comm.allreduce(found.astype(float), op=MPI.SUM)
+    if np.any(count == 0):
+        i = int(np.flatnonzero(count == 0)[0])
+        raise ValueError(f"point {points[i]} lies outside the mesh")
+    return total / count

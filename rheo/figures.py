@@ -28,3 +28,31 @@ def overlay(profiles, path, labels, fields=("v", "g", "I", "mu"), title=""):
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return Path(path)
+
+
+def rz_field(profile, path, name="v", title=""):
+    """Filled contour of one field of an r-z grid profile (coords r, z)."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import numpy as np
+
+    r, z, f = profile["r"] * 1e3, profile["z"] * 1e3, profile[name]
+    fig, ax = plt.subplots(figsize=(6, 3.2))
+    positive = f[f > 0]
+    if name in ("g", "gammadot") and positive.size:
+        lo = max(positive.min(), positive.max() * 1e-6)
+        levels = np.logspace(np.log10(lo), np.log10(positive.max()), 25)
+        cs = ax.tricontourf(r, z, np.clip(f, lo, None), levels=levels, norm=matplotlib.colors.LogNorm())
+    else:
+        cs = ax.tricontourf(r, z, f, levels=25)
+    fig.colorbar(cs, ax=ax, label=f"{name} [{profile.units[name]}]")
+    ax.set_xlabel("r [mm]")
+    ax.set_ylabel("z [mm]")
+    ax.set_aspect("equal")
+    ax.set_title(title)
+    fig.tight_layout()
+    Path(path).parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return Path(path)

@@ -88,6 +88,7 @@ class Geometry:
     r_in: float
     r_out: float
     depth: float | None = None
+    split_radius: float | None = None
 
     @property
     def gap(self) -> float:
@@ -96,9 +97,11 @@ class Geometry:
 
 @dataclass(frozen=True)
 class Material:
-    """Grains: diameter ``d`` (m), solid density ``rho_s`` (kg/m^3)."""
+    """Grains: diameter ``d`` (m), solid density ``rho_s`` (kg/m^3), bulk
+    solid fraction ``phi`` (for the weight of the pile)."""
     d: float
     rho_s: float
+    phi: float = 0.6
 
 
 @dataclass(frozen=True)
@@ -108,6 +111,7 @@ class Loading:
     p: float
     U: tuple[float, ...] | None = None
     mu_i: float | None = None
+    gravity: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -124,10 +128,25 @@ class Model:
 
 
 @dataclass(frozen=True)
+class Boundary:
+    """Wall conditions of 2D r-z solves: ``base`` and ``top`` (see docs/scene.md)."""
+    base: str = "frictionless"
+    top: str = "load"
+
+    @property
+    def needs_rz(self) -> bool:
+        return self.base != "frictionless" or self.top != "load"
+
+
+@dataclass(frozen=True)
 class Numerics:
     degree: int = 2
     cells: int = 200
     h: float | None = None
+    h_wall: float | None = None
+    solver: str = "auto"
+    eps: float | None = None
+    regularisation: str = "bercovier_engelman"
 
 
 @dataclass(frozen=True)
@@ -137,6 +156,7 @@ class Scene:
     loading: Loading
     model: Model
     numerics: Numerics = Numerics()
+    boundary: Boundary = Boundary()
     dem: dict = field(default_factory=dict)
     name: str = "scene"
     source: str = ""          # the TOML text the scene was read from
@@ -232,7 +252,11 @@ def _parse_model(t: dict, geo: Geometry, mat: Material) -> Model:
 # ----------------------------------------------------------------------------
 # whole scene
 # ----------------------------------------------------------------------------
-_TABLES = {"geometry", "material", "loading", "model", "numerics", "dem", "scene"}
+_TABLES = {"geometry", "material", "loading", "model", "numerics", "boundary", "dem", "scene"}
+BASES = ("frictionless", "fixed", "split")
+TOPS = ("load", "free_surface")
+SOLVERS = ("auto", "radial", "annulus", "axisymmetric")
+REGULARISATIONS = ("bercovier_engelman", "papanastasiou", "capped", "barker_gray")
 
 
 def parse(data: dict, *, name: str = "scene", source: str = "") -> Scene:
@@ -240,21 +264,23 @@ def parse(data: dict, *, name: str = "scene", source: str = "") -> Scene:
     _no_unknown(data, "top level", _TABLES)
 
     g = _table(data, "geometry")
-    _no_unknown(g, "geometry", {"r_in", "r_out", "depth"})
-    r_in = _number(g, "geometry", "r_in", lo=0.0)
+    _no_unknown(g, "geometry", {"r_in", "r_out", "depth", "split_radius"})
+    r_in = _number(g, "geometry", "r_in", lo=0.0, lo_open=False)
     r_out = _number(g, "geometry", "r_out", lo=0.0)
     if r_out <= r_in:
         raise SceneError(f"[geometry] r_out = {r_out!r}: must exceed r_in = {r_in!r}")
-    geo = Geometry(r_in, r_out, _number(g, "geometry", "depth", default=None, lo=0.0))
+    split = _number(g, "geometry", "split_radius", default=None, lo=r_in, hi=r_out)
+    geo = Geometry(r_in, r_out, _number(g, "geometry", "depth", default=None, lo=0.0), split)
 
     m = _table(data, "material")
-    _no_unknown(m, "material", {"d", "rho_s"})
+    _no_unknown(m, "material", {"d", "rho_s", "phi"})
     mat = Material(d=_number(m, "material", "d", lo=0.0, hi=geo.gap),
-                   rho_s=_number(m, "material", "rho_s", lo=0.0))
+                   rho_s=_number(m, "material", "rho_s", lo=0.0),
+                   phi=_number(m, "material", "phi", default=0.6, lo=0.0, hi=1.0))
 
     ld = _table(data, "loading")
-    _no_unknown(ld, "loading", {"p", "U", "mu_i"})
-    p = _number(ld, "loading", "p", lo=0.0)
+    _no_unknown(ld, "loading", {"p", "U", "mu_i", "gravity"})
+    p = _number(ld, "loading", "p", lo=0.0, lo_open=False)
     if ("U" in ld) == ("mu_i" in ld):
         raise SceneError("[loading]: give exactly one of U (inner-wall speed, m/s) "
                          "or mu_i (stress ratio at the inner wall)")
@@ -265,7 +291,25 @@ def parse(data: dict, *, name: str = "scene", source: str = "") -> Scene:
             raise SceneError("[loading] U = []: give at least one speed")
         U = tuple(_number({"U": u}, "loading", "U", lo=0.0) for u in raw)
     mu_i = _number(ld, "loading", "mu_i", default=None, lo=0.0)
-    loading = Loading(p=p, U=U, mu_i=mu_i)
+    gravity = _number(ld, "loading", "gravity", default=0.0, lo=0.0, lo_open=False)
+    loading = Loading(p=p, U=U, mu_i=mu_i, gravity=gravity)
+
+    b = _table(data, "boundary", required=False)
+    _no_unknown(b, "boundary", {"base", "top"})
+    boundary = Boundary(base=_choice(b, "boundary", "base", BASES, default="frictionless"),
+                        top=_choice(b, "boundary", "top", TOPS, default="load"))
+    if boundary.base == "split" and geo.split_radius is None:
+        raise SceneError("[boundary] base = 'split': needs [geometry] split_radius (m)")
+    if geo.split_radius is not None and boundary.base != "split":
+        raise SceneError(f"[geometry] split_radius = {geo.split_radius!r}: only with [boundary] base = 'split'")
+    if boundary.top == "free_surface" and gravity <= 0:
+        raise SceneError("[boundary] top = 'free_surface': needs [loading] gravity > 0")
+    if p <= 0 and boundary.top != "free_surface":
+        raise SceneError(f"[loading] p = {p!r}: must be > 0 unless [boundary] top = 'free_surface'")
+    if r_in == 0 and boundary.base != "split":
+        raise SceneError("[geometry] r_in = 0: a full cylinder needs a moving base ([boundary] base = 'split')")
+    if (boundary.needs_rz or geo.split_radius) and geo.depth is None:
+        raise SceneError("[geometry] depth: required for r-z solves (base/top conditions)")
 
     model = _parse_model(_table(data, "model"), geo, mat)
     if model.name == "bocquet" and mu_i is not None:
@@ -279,18 +323,23 @@ def parse(data: dict, *, name: str = "scene", source: str = "") -> Scene:
                              f"mu_s + dmu = {model['mu_s'] + model['dmu']!r}; allowed below it")
 
     n = _table(data, "numerics", required=False)
-    _no_unknown(n, "numerics", {"degree", "cells", "h"})
+    _no_unknown(n, "numerics", {"degree", "cells", "h", "h_wall", "solver", "eps", "regularisation"})
     num = Numerics(
         degree=_number(n, "numerics", "degree", default=2, lo=1, hi=3,
                        lo_open=False, hi_open=False, integer=True),
         cells=_number(n, "numerics", "cells", default=200, lo=2, hi=1_000_000,
                       lo_open=False, hi_open=False, integer=True),
         h=_number(n, "numerics", "h", default=None, lo=0.0, hi=geo.gap, hi_open=False),
+        h_wall=_number(n, "numerics", "h_wall", default=None, lo=0.0, hi=geo.gap, hi_open=False),
+        solver=_choice(n, "numerics", "solver", SOLVERS, default="auto"),
+        eps=_number(n, "numerics", "eps", default=None, lo=0.0, hi=1.0),
+        regularisation=_choice(n, "numerics", "regularisation", REGULARISATIONS,
+                               default="bercovier_engelman"),
     )
     meta = _table(data, "scene", required=False)
     _no_unknown(meta, "scene", {"name", "description"})
     dem = _table(data, "dem", required=False)
-    return Scene(geo, mat, loading, model, num, dict(dem),
+    return Scene(geo, mat, loading, model, num, boundary, dict(dem),
                  name=str(meta.get("name", name)), source=source)
 
 

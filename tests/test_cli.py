@@ -20,7 +20,7 @@ def test_solve_writes_profile_with_units_and_provenance(tmp_path, capsys):
     assert "numpy" in prof.meta["versions"] and "rheo" in prof.meta["command"]
     assert "[geometry]" in prof.meta["scene_toml"]
     assert (out / "profile.png").stat().st_size > 10_000
-    assert "1D solver" in capsys.readouterr().out
+    assert "1D radial solve" in capsys.readouterr().out
 
 
 def test_solve_model_switch_and_sweep(tmp_path, capsys):

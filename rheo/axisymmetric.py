@@ -1,0 +1,167 @@
+"""Scene -> r-z mesh -> coupled swirl solve -> profiles and fields.
+
+Chosen when a scene's walls or loading break the 1D prescribed-stress
+picture: a frictional (``fixed``) or split base, a free surface, gravity.
+Writes the radial profile at mid-depth (and, for split-bottom cells, at the
+surface), an r-z grid profile, and XDMF fields for ParaView.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+from scipy.optimize import curve_fit
+from scipy.special import erf
+
+import meshes
+
+from . import constitutive as law
+from ._dolfinx import dolfinx
+from .coupled import Load, SwirlProblem, Walls
+from .profile import Profile
+from .scene import Scene, SceneError
+
+
+def _walls(scene: Scene, U: float) -> Walls:
+    geo, bnd = scene.geometry, scene.boundary
+    vel = {"outer_wall": 0.0}
+    if bnd.base == "split":
+        vel["disc"] = U / geo.split_radius            # U is the disc's rim speed
+        vel["base"] = 0.0
+        if geo.r_in > 0:
+            vel["inner_wall"] = U / geo.split_radius   # inner cylinder turns with the disc
+        else:
+            vel["axis"] = 0.0
+    else:
+        vel["inner_wall"] = U / geo.r_in
+        if bnd.base == "fixed":
+            vel["base"] = 0.0
+    return Walls(velocity=vel)
+
+
+class AxisymmetricSolver:
+    """Coupled velocity-fluidity (or local mu(I)) solve of a scene in r-z."""
+
+    def __init__(self, scene: Scene):
+        m = scene.model
+        if m.name not in ("cooperative", "local"):
+            raise SceneError(f"[model] name = {m.name!r}: the r-z coupled solver takes cooperative "
+                             "(Henann-Kamrin) or local; the 1D solver takes every model")
+        if scene.loading.U is None:
+            raise SceneError("[loading] mu_i: the r-z solver imposes wall speeds; give U")
+        geo, num = scene.geometry, scene.numerics
+        self.scene = scene
+        h = num.h or min(geo.gap, geo.depth) / 20
+        self.tagged = meshes.axisymmetric(geo.r_in, geo.r_out, geo.depth, h, num.h_wall,
+                                          split_radius=geo.split_radius)
+        self.h = h
+        self.load = Load(p_top=scene.loading.p if scene.boundary.top == "load" else 0.0,
+                         depth=geo.depth, rho_s=scene.material.rho_s,
+                         gravity=scene.loading.gravity, phi=scene.material.phi)
+        self.problems = {}
+
+    def problem(self, U: float) -> SwirlProblem:
+        """The compiled problem for wall speed U (one per U: walls are Dirichlet data)."""
+        sc = self.scene
+        params = dict(sc.model.params)
+        params["fluidity_bc"] = "zero_flux"
+        if U not in self.problems:
+            self.problems[U] = SwirlProblem(
+                self.tagged, sc.model.name, params, d=sc.material.d, load=self.load,
+                walls=_walls(sc, U), U_ref=U, degree=sc.numerics.degree, eps=sc.numerics.eps,
+                regularisation=sc.numerics.regularisation)
+        return self.problems[U]
+
+    def solve(self, U: float, verbose: bool = False) -> dict:
+        """Solve at wall speed U; returns {"mid": Profile, "surface": Profile,
+        "rz": Profile, "problem": SwirlProblem}."""
+        if self.scene.model.params.get("fluidity_bc", "zero") == "zero" and self.scene.model.name == "cooperative":
+            note = "fluidity_bc 'zero' replaced by 'zero_flux' (the r-z solver's wall condition)"
+        else:
+            note = None
+        prob = self.problem(U)
+        prob.solve(verbose=verbose)
+        geo = self.scene.geometry
+        fields = prob.fields()
+        out = {"problem": prob}
+        r = np.linspace(geo.r_in, geo.r_out, 161)
+        for key, z in (("mid", 0.5 * geo.depth), ("surface", geo.depth)):
+            out[key] = self._line(fields, r, z, U, prob, note)
+        nz = 41
+        R, Z = np.meshgrid(r[::4], np.linspace(0, geo.depth, nz), indexing="ij")
+        vals = _sample(fields, np.column_stack([R.ravel(), Z.ravel()]))
+        out["rz"] = Profile({"r": R.ravel(), "z": Z.ravel()},
+                            {k: v for k, v in vals.items()}, meta=self._meta(U, prob, note, "r-z grid"))
+        out["fields"] = fields
+        if geo.r_in > 0:     # stress ratio at the inner wall, at mid-depth
+            out["mid"].meta["mu_i"] = float(out["mid"]["mu"][0])
+        return out
+
+    def _line(self, fields, r, z, U, prob, note):
+        vals = _sample(fields, np.column_stack([r, np.full_like(r, z)]))
+        sc = self.scene
+        p = float(self.load(z))
+        v = vals["v"]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            omega = np.where(r > 0, v / r, np.nan)
+        if r[0] == 0:                      # on the axis omega is the limit of v/r
+            omega[0] = omega[1]
+        f = {"v": v, "omega": omega, "gammadot": vals["gammadot"],
+             "mu": vals["mu"]}
+        if p > 0:
+            f["I"] = law.inertial_number(vals["gammadot"], sc.material.d, p, sc.material.rho_s)
+        if "g" in vals:
+            f["g"] = vals["g"]
+        meta = self._meta(U, prob, note, f"radial line at z = {z:.6g} m")
+        meta["z"] = z
+        return Profile({"r": r}, f, meta=meta)
+
+    def _meta(self, U, prob, note, what):
+        sc = self.scene
+        return {"scene": sc.name, "model": sc.model.name, "params": sc.model.params, "U": U,
+                "sample": what, "solver": "r-z coupled swirl (rheo.coupled)",
+                "boundary": {"base": sc.boundary.base, "top": sc.boundary.top},
+                "numerics": {"dimension": 2, "degree": sc.numerics.degree, "h": self.h,
+                             "eps": sc.numerics.eps, "regularisation": sc.numerics.regularisation,
+                             "dofs": prob.W.dofmap.index_map.size_global * prob.W.dofmap.index_map_bs},
+                "newton": [(label, len(h) - 1) for label, h in prob.history],
+                "note": note, "scene_toml": sc.source}
+
+    def write_fields(self, fields: dict, path: str | Path) -> Path:
+        """XDMF file of the solution fields (P1 interpolants) for ParaView."""
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        msh = self.tagged.mesh
+        V1 = dolfinx.fem.functionspace(msh, ("Lagrange", 1))
+        with dolfinx.io.XDMFFile(msh.comm, str(path), "w") as xf:
+            xf.write_mesh(msh)
+            for name, f in fields.items():
+                f1 = dolfinx.fem.Function(V1, name=name)
+                f1.interpolate(f)
+                xf.write_function(f1)
+        return path
+
+
+def _sample(fields: dict, rz: np.ndarray) -> dict:
+    """Evaluate fields at (r, z) points on every rank and combine (MPI-safe)."""
+    from .domain import evaluate_global
+    pts = np.zeros((len(rz), 3))
+    pts[:, :2] = rz
+    return {name: evaluate_global(f, pts) for name, f in fields.items()}
+
+
+def shear_zone(r: np.ndarray, omega: np.ndarray, omega_disc: float) -> dict:
+    """Centre R_c and width W of a split-bottom shear zone from the surface
+    angular velocity: omega/omega_disc = (1 - erf((r - R_c)/W))/2 (Fenistein
+    & van Hecke's fit, disc turning inside R_c)."""
+    keep = (r > 0) & np.isfinite(omega)
+    r, y = r[keep], omega[keep] / omega_disc
+
+    def model(x, Rc, W):
+        return 0.5 * (1.0 - erf((x - Rc) / W))
+
+    i = int(np.argmin(np.abs(y - 0.5)))
+    (Rc, W), cov = curve_fit(model, r, y, p0=(r[i], 0.1 * (r[-1] - r[0])))
+    se = np.sqrt(np.diag(cov))
+    return {"R_c": float(Rc), "W": float(abs(W)), "R_c_se": float(se[0]), "W_se": float(se[1])}
+
