@@ -1,0 +1,225 @@
+"""Benchmark: coarse-grain one 100k-grain snapshot (~250k contacts) to 40 radial bins.
+
+Compares, in one run and on the same synthetic snapshot (seed Couette radii,
+walls at 16 and 23.65 mm, d = 1.07 mm, random grains at solid fraction 0.6,
+contacts = all pairs closer than 1.033 d, ~250k,
+normal force + 30 % tangential):
+
+* ``seed port``: a straightforward numpy port of the seed's Appendix E
+  (``smoothCG``/``smoothCGspace``): per-grain stresses from the contacts
+  (7.33, as LIGGGHTS ``stress/atom``), conversion to cylindrical components,
+  then for each of the 63 azimuthal rotations and each of the 40 bins a box
+  test over all grains, the Gaussian weights with eq. 7.28, the mirror terms
+  and the sums.  Three typos of the listing are fixed (``yp < y - c`` for
+  ``yp > y - c``; ``weightCG(.., w)`` called with the weight array as the
+  width; ``posRotate`` rotating cumulatively).
+* ``rheo like-for-like``: :mod:`dem.cg` computing the same fields the same
+  way (per-grain stresses, fluctuations about the probe's mean, no contact
+  line integrals) -- but exact in the azimuth and over the slab.
+* ``rheo full``: the default method: exact contact line integrals (7.32),
+  fluctuations about the mean at the grain, analytic derivatives.
+
+Usage: ``python benchmarks/bench_cg.py [--out benchmarks/results/bench_cg.txt]``.
+"""
+from __future__ import annotations
+
+import argparse
+import datetime
+import math
+import os
+import platform
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from dem.cg import Contacts, Gaussian, Radial, Snapshot, derive, moments
+from rheo.provenance import atomic_write_text, command, versions
+
+R_IN, R_OUT, D, RHO_S = 0.016, 0.02365, 1.07e-3, 1050.0
+N_GRAINS, N_BINS = 100_000, 40
+
+
+def make_snapshot(n=N_GRAINS, seed=0):
+    """Synthetic Couette snapshot: grains, velocities, contacts with friction."""
+    rng = np.random.default_rng(seed)
+    H = n * math.pi / 6 * D ** 3 / 0.6 / (math.pi * (R_OUT ** 2 - R_IN ** 2))
+    r = np.sqrt(rng.uniform(R_IN ** 2, R_OUT ** 2, n))
+    th = rng.uniform(0, 2 * np.pi, n)
+    X = np.column_stack([r * np.cos(th), r * np.sin(th), rng.uniform(0, H, n)])
+    om = 3.0 * ((R_OUT - r) / (R_OUT - R_IN)) ** 3
+    V = np.column_stack([-om * X[:, 1], om * X[:, 0], np.zeros(n)]) + rng.normal(0, 2e-3, (n, 3))
+    i, j = cKDTree(X).query_pairs(1.033 * D, output_type="ndarray").T     # ~250k contacts
+    b = X[i] - X[j]
+    bn = b / np.linalg.norm(b, axis=1)[:, None]
+    fn = rng.uniform(0, 2e-3, len(i))
+    t = rng.normal(0, 1, (len(i), 3))
+    t -= np.sum(t * bn, axis=1)[:, None] * bn
+    f = fn[:, None] * bn + 0.3 * fn[:, None] * t / np.linalg.norm(t, axis=1)[:, None]
+    m = RHO_S * math.pi / 6 * D ** 3
+    return Snapshot(X, V, np.full(n, D / 2), np.full(n, m), ids=np.arange(1, n + 1),
+                    contacts=Contacts(X[i], X[j], f, i + 1, j + 1)), H
+
+
+def per_atom_stress(snap):
+    """LIGGGHTS ``stress/atom pair``: S_p = -1/2 sum b (x) f (N m), Voigt xx yy zz xy xz yz."""
+    c = snap.contacts
+    b = c.x1 - c.x2
+    S = np.zeros((snap.n, 6))
+    i1, i2 = c.id1 - 1, c.id2 - 1
+    for k, (a, bb) in enumerate(((0, 0), (1, 1), (2, 2), (0, 1), (0, 2), (1, 2))):
+        val = -0.5 * b[:, a] * c.f[:, bb]
+        S[:, k] = np.bincount(i1, val, snap.n) + np.bincount(i2, val, snap.n)
+    return S
+
+
+# ------------------------------------------------------------ seed port
+def _weight_cg(ri, w):
+    """Appendix E ``weightCG``: Gaussian with eq. 7.28 (cube normalisation)."""
+    c = 3 * w
+    Vw = 2 * math.sqrt(2) * math.pi ** 1.5 * w ** 3 * math.erf(math.sqrt(2) * c / (2 * w)) ** 3
+    return np.exp(-ri ** 2 / (2 * w ** 2)) / Vw
+
+
+def _smooth_cg_space(x, y, z, xp, vp, fxy, p, dp, xl, xr):
+    """Appendix E ``smoothCGspace`` (loop over bins)."""
+    w = dp
+    c = 3 * w
+    m = RHO_S * math.pi / 6 * dp ** 3
+    nb = len(x)
+    rho, vx, vy, vz = (np.zeros(nb) for _ in range(4))
+    Tx, Ty, Tz, sig, P = (np.zeros(nb) for _ in range(5))
+    x0, y0, z0 = xp
+    for ii in range(nb):
+        flag = ((x0 > x[ii] - c) & (x0 < x[ii] + c) & (y0 > y - c) & (y0 < y + c)
+                & (z0 > z - c) & (z0 < z + c))
+        xf, yf, zf = x0[flag], y0[flag], z0[flag]
+        ri = np.sqrt((xf - x[ii]) ** 2 + (yf - y) ** 2 + (zf - z) ** 2)
+        vxl, vyl, vzl = vp[0][flag], vp[1][flag], vp[2][flag]
+        fl, pl = fxy[flag], p[flag]
+        wt = _weight_cg(ri, w)
+        if x[ii] < xl + c:
+            wt = wt + _weight_cg(np.sqrt((xl - (xf - xl) - x[ii]) ** 2 + (yf - y) ** 2 + (zf - z) ** 2), w)
+        if x[ii] > xr - c:
+            wt = wt + _weight_cg(np.sqrt((xr - (xf - xr) - x[ii]) ** 2 + (yf - y) ** 2 + (zf - z) ** 2), w)
+        rho[ii] = np.sum(m * wt)
+        vx[ii] = np.sum(m * vxl * wt) / rho[ii]
+        vy[ii] = np.sum(m * vyl * wt) / rho[ii]
+        vz[ii] = np.sum(m * vzl * wt) / rho[ii]
+        Tx[ii] = np.sum(m * (vxl - vx[ii]) ** 2 * wt) / rho[ii]
+        Ty[ii] = np.sum(m * (vyl - vy[ii]) ** 2 * wt) / rho[ii]
+        Tz[ii] = np.sum(m * (vzl - vz[ii]) ** 2 * wt) / rho[ii]
+        sig[ii] = np.sum(fl * wt)
+        P[ii] = np.sum(pl * wt)
+    return rho, np.array([vx, vy, vz]), np.array([Tx, Ty, Tz]), P, sig
+
+
+def seed_port(snap, z_slab):
+    """Appendix E ``smoothCG`` for one snapshot: 63 rotations x 40 bins."""
+    S = per_atom_stress(snap)
+    X = snap.x
+    th_p = np.arctan2(X[:, 1], X[:, 0])
+    c, s = np.cos(th_p), np.sin(th_p)
+    vp = snap.v
+    vpc = np.array([c * vp[:, 0] + s * vp[:, 1], -s * vp[:, 0] + c * vp[:, 1], vp[:, 2]])
+    # convTensorToRadial: A S B
+    xx, yy, zz, xy, xz, yz = S.T
+    s_rr = c * c * xx + 2 * c * s * xy + s * s * yy
+    s_tt = s * s * xx - 2 * c * s * xy + c * c * yy
+    s_rt = (c * c - s * s) * xy + c * s * (yy - xx)
+    ptr = (s_rr + s_tt + zz) / 3.0
+    edges = np.linspace(0.015, 0.025, N_BINS + 1)
+    x = 0.5 * (edges[1:] + edges[:-1])
+    z = 0.5 * (z_slab[0] + z_slab[1])
+    ths = np.arange(0, 2 * np.pi - 0.1 + 1e-12, 0.1)            # 63 rotations
+    r = np.hypot(X[:, 0], X[:, 1])
+    out = []
+    for th in ths:
+        ang = th_p + th
+        xp = (r * np.cos(ang), r * np.sin(ang), X[:, 2])
+        out.append(_smooth_cg_space(x, 0.0, z, xp, vpc, s_rt, ptr, D, R_IN, R_OUT))
+    rho = np.mean([o[0] for o in out], axis=0)
+    return {"phi": rho / RHO_S, "v": np.mean([o[1] for o in out], axis=0),
+            "P": np.mean([o[3] for o in out], axis=0), "sigRT": np.mean([o[4] for o in out], axis=0)}
+
+
+# ------------------------------------------------------------------ rheo
+def rheo_full(snap, co, k):
+    return derive(moments(snap, co, k, check_mass=False), co)[0]
+
+
+def rheo_like_for_like(snap, co, k):
+    return derive(moments(snap, co, k, fluctuation="probe", contact_method="none", check_mass=False),
+                  co)[0]
+
+
+def _best(fn, repeats):
+    times = []
+    for _ in range(repeats):
+        t = time.perf_counter()
+        res = fn()
+        times.append(time.perf_counter() - t)
+    return min(times), float(np.median(times)), res
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--out", default=str(Path(__file__).parent / "results" / "bench_cg.txt"))
+    ap.add_argument("--repeats", type=int, default=7)
+    ap.add_argument("--seed-repeats", type=int, default=2)
+    args = ap.parse_args(argv)
+    t0 = time.perf_counter()
+    snap, H = make_snapshot()
+    t_make = time.perf_counter() - t0
+    snap_atom = Snapshot(snap.x, snap.v, snap.radius, snap.mass, ids=snap.ids,
+                         stress=per_atom_stress(snap))
+    co = Radial.between(R_IN, R_OUT, N_BINS, z_range=(0.0, H))
+    k = Gaussian(D)
+    rheo_full(snap, co, k)                                           # warm-up
+    full = _best(lambda: rheo_full(snap, co, k), args.repeats)
+    like = _best(lambda: rheo_like_for_like(snap_atom, co, k), args.repeats)
+    stress_t = _best(lambda: per_atom_stress(snap), 3)
+    seed = _best(lambda: seed_port(snap, (0.0, H)), args.seed_repeats)
+    like_t = like[0] + stress_t[0]          # the like-for-like run needs the per-grain stresses too
+    F, S = full[2], seed[2]
+    bulk = (co.centres > R_IN + 3 * D) & (co.centres < R_OUT - 3 * D)
+    seed_r = np.linspace(0.015, 0.025, N_BINS + 1)
+    seed_r = 0.5 * (seed_r[1:] + seed_r[:-1])
+    v_seed = np.interp(co.centres[bulk], seed_r, S["v"][1])
+    lines = [
+        "# bench_cg: coarse-grain one snapshot to 40 radial bins",
+        f"command: {command()}",
+        f"date: {datetime.datetime.now().isoformat(timespec='seconds')}",
+        f"machine: {platform.machine()} {platform.processor() or ''} python {platform.python_version()}, "
+        f"{os.cpu_count()} cores, load average {' '.join(f'{x:.2f}' for x in os.getloadavg())} "
+        "(cores shared with other jobs: timings scatter)",
+        f"versions: {versions()}",
+        f"snapshot: {snap.n} grains, {len(snap.contacts)} contacts, walls {R_IN} / {R_OUT} m, "
+        f"d = {D} m, bed height {H:.4f} m (synthetic, built in {t_make:.2f} s, not timed)",
+        "",
+        f"{'method':<34}{'best (s)':>10}{'median (s)':>12}{'speed-up':>10}",
+        f"{'seed port (Appendix E, 63 x 40)':<34}{seed[0]:>10.3f}{seed[1]:>12.3f}{1.0:>10.1f}",
+        f"{'rheo like-for-like (7.33, probe)':<34}{like_t:>10.3f}{like[1] + stress_t[1]:>12.3f}"
+        f"{seed[0] / like_t:>10.1f}",
+        f"{'rheo full (7.32 line integrals)':<34}{full[0]:>10.3f}{full[1]:>12.3f}{seed[0] / full[0]:>10.1f}",
+        "",
+        f"target <= 0.3 s for the full method: {'met' if full[0] <= 0.3 else 'NOT met'} ({full[0]:.3f} s)",
+        f"target >= 30x faster than the seed port: like-for-like "
+        f"{'met' if seed[0] / like_t >= 30 else 'NOT met'} ({seed[0] / like_t:.1f}x), full "
+        f"{'met' if seed[0] / full[0] >= 30 else 'NOT met'} ({seed[0] / full[0]:.1f}x)",
+        "",
+        "sanity (bulk bins): v_theta rheo vs seed port max rel diff "
+        f"{np.max(np.abs(F['v'][bulk] / v_seed - 1)):.3f} (the port samples one z, rheo the whole bed);",
+        f"  rheo full: p = {np.nanmean(F['p'][bulk]):.1f} Pa, mass error "
+        f"{moments(snap, co, k, contact_method='none').info['mass_in_domain'] / snap.mass.sum() - 1:.1e}",
+    ]
+    text = "\n".join(lines) + "\n"
+    print(text)
+    atomic_write_text(args.out, text)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

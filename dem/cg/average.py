@@ -1,0 +1,145 @@
+"""Time averaging over snapshots, with batch-means standard errors.
+
+The linear kernel sums (:class:`dem.cg.fields.Moments`) are averaged over
+snapshots and the fields derived once from the averages, so ratio fields are
+averaged with the right weights: ``v = <sum m v W> / <sum m W>``, i.e. the
+density-weighted mean of the snapshots' velocities, while the linear fields
+(phi, rho, stresses) are the plain mean of the snapshots' fields.
+
+Standard errors (``<name>_se``): the snapshots are cut into ``n_batches``
+consecutive batches, every field is derived from each batch's averaged sums,
+and ``se = std(batch values, ddof=1) / sqrt(n_batches)``.  Batches must be
+long compared with the correlation time for the error to be honest; with
+fewer than 2 snapshots the errors are NaN.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from . import diagnostics
+from .data import Snapshot, snapshot
+from .fields import Moments, derive, moments
+from .kernels import Gaussian
+
+
+def batch_se(batches, coords, **derive_kw):
+    """Standard errors of every field from a list of per-batch Moments."""
+    if len(batches) < 2:
+        return None
+    per = [derive(b, coords, **derive_kw)[0] for b in batches]
+    out = {}
+    for name in per[0]:
+        arr = np.stack([p[name] for p in per])
+        with np.errstate(invalid="ignore", divide="ignore"):
+            out[name] = np.std(arr, axis=0, ddof=1) / np.sqrt(len(per))
+    return out
+
+
+def split_batches(items, n_batches):
+    """Consecutive batches of (nearly) equal size."""
+    n = len(items)
+    n_batches = max(1, min(int(n_batches), n))
+    bounds = np.linspace(0, n, n_batches + 1).round().astype(int)
+    return [items[a:b] for a, b in zip(bounds[:-1], bounds[1:]) if b > a]
+
+
+def _as_snapshots(data):
+    if isinstance(data, (Snapshot, dict)):
+        return [snapshot(data)]
+    return [snapshot(s) for s in data]
+
+
+def coarse_grain(data, coords, w, *, cutoff=3.0, shape="sphere", normalisation="exact",
+                 d=None, rho_s=None, fluctuation="particle", contact_method="line", n_sub=1,
+                 n_batches=10, include=None, diagnose=True, meta=None):
+    """Coarse-grain one snapshot or a time series into a :class:`rheo.profile.Profile`.
+
+    Parameters
+    ----------
+    data : Snapshot, dict, or iterable of them
+        Snapshots (see :func:`dem.cg.data.snapshot`); an iterable is consumed
+        once, snapshot by snapshot.
+    coords : Radial, Slab, RZ or XYZ
+        Coordinate system and grid.
+    w : float
+        Kernel width (m); the seed uses one grain diameter.
+    cutoff : float
+        Cutoff in units of ``w`` (default 3).
+    shape, normalisation : str
+        Kernel cutoff region and normalisation (see :class:`dem.cg.kernels.Gaussian`).
+    d, rho_s : float, optional
+        Grain diameter (m) and density (kg/m^3) for ``I`` and ``F``; default
+        from the grains counted.
+    fluctuation, contact_method, n_sub :
+        See :func:`dem.cg.fields.moments`.
+    n_batches : int
+        Batches for the standard errors.
+    include : callable, optional
+        ``include(snapshot) -> bool array`` to filter grains (e.g. by type).
+    diagnose : bool
+        Add mass and torque balance to the metadata.
+    meta : dict, optional
+        Extra metadata.
+
+    Returns
+    -------
+    Profile
+        Fields with ``<name>_se`` columns; metadata lists the method and
+        the balance diagnostics.
+    """
+    from rheo.profile import Profile
+    snaps = [data] if isinstance(data, (Snapshot, dict)) else data
+    kernel = Gaussian(w, cutoff, dim=coords.dim, shape=shape, normalisation=normalisation)
+    moms = []
+    for n_done, raw in enumerate(snaps):
+        snap = snapshot(raw)
+        coords = coords.resolve(snap)
+        inc = include(snap) if include is not None else None
+        moms.append(moments(snap, coords, kernel, fluctuation=fluctuation,
+                            contact_method=contact_method, n_sub=n_sub, include=inc,
+                            check_mass=diagnose and n_done == 0))
+    if not moms:
+        raise ValueError("no snapshots to coarse-grain")
+    mass0 = moms[0].info["mass_in_domain"] / moms[0].info["mass"] - 1 if diagnose else None
+    mean = Moments.mean(moms)
+    dkw = {"d": d, "rho_s": rho_s}
+    if d is None:
+        dkw["d"] = mean.info["diameter_sum"] / mean.info["n_particles"]
+    if rho_s is None:
+        dkw["rho_s"] = mean.info["mass"] / mean.info["volume"]
+    fields, units = derive(mean, coords, **dkw)
+    batches = [Moments.mean(b) for b in split_batches(moms, n_batches)]
+    se = batch_se(batches, coords, **dkw)
+    out = dict(fields)
+    for name, arr in fields.items():
+        out[f"{name}_se"] = se[name] if se is not None else np.full(arr.shape, np.nan)
+        units[f"{name}_se"] = units[name]
+    info = {
+        "method": "coarse-graining (Weinhart Gaussian kernel)",
+        "coords": type(coords).__name__, "mode": coords.mode, "w": w, "cutoff_c": kernel.c,
+        "kernel": repr(kernel), "walls": _walls_meta(coords.walls),
+        "fluctuation": fluctuation, "contact_method": contact_method, "n_sub": n_sub,
+        "n_snapshots": len(moms), "n_batches": len(batches) if se is not None else 0,
+        "d": dkw["d"], "rho_s": dkw["rho_s"],
+        "grains_per_snapshot": mean.info["n_particles"],
+        "contacts_per_snapshot": mean.info.get("n_contacts", 0.0),
+    }
+    if getattr(coords, "z_range", None) is not None:
+        info["z_range"] = list(coords.z_range)
+    if diagnose:
+        info["diagnostics"] = diagnostics.summary(mean, coords, kernel, fields)
+        if mass0 is not None and np.isfinite(mass0):
+            info["diagnostics"]["mass_kernel_rel_err"] = mass0      # first snapshot, exact integral
+    info.update(meta or {})
+    return Profile(coords=coords.grid, fields=out, units=units, meta=info)
+
+
+def _walls_meta(walls):
+    if walls and not isinstance(walls[0], (tuple, list)):
+        walls = (walls,)
+    return [[None if v is None else float(v) for v in pair] for pair in walls]
+
+
+def time_average(snapshots, coords, w, **kw):
+    """Alias of :func:`coarse_grain` for a sequence of snapshots."""
+    return coarse_grain(list(snapshots), coords, w, **kw)

@@ -1,0 +1,164 @@
+r"""DEM averaging methods 1-5 of the seed's Table 5.1 (chapter 5.3.4), on
+Cartesian voxels with the Khawaja et al. corrected-cube volume fractions.
+
+Volume fraction of grain ``p`` in cell ``x`` (eqs. 4.6-4.8):
+
+.. math:: \phi_{cube} = \frac{\delta x\,\delta y\,\delta z}{d_p^3},\quad
+          \delta x_k = \min(x_{k,F+}, x_{p,k}+R) - \max(x_{k,F-}, x_{p,k}-R),
+
+corrected to :math:`\phi_p = -0.8457\phi_{cube}^3 + 1.6625\phi_{cube}^2 + 0.1832\phi_{cube}`
+and normalised so that :math:`\sum_{cells}\phi_p = 1` (mass conservation, as
+the seed's ``calc_weight`` does).  Cells may be smaller than a grain (the seed
+looked at 27 neighbours; here every cell the grain's cube touches counts).
+
+Methods (``N_s`` samples ``i``; ``phi`` the weights above; ``v`` one velocity
+component):
+
+1. per-sample cell means ``v_i``; variance about ``v_i`` (instantaneous);
+2. variance about the time-averaged mean ``v`` (semi-instantaneous);
+3. as 1 with observation velocities ``(x(t + Delta) - x(t)) / Delta``;
+4. as 2 with observation velocities (closest to MRI);
+5. temporal variance of the cell means, ``mean_i (v_i - v)^2``.
+
+The time-averaged mean is the same for 1, 2, 5 (and for 3, 4 with their
+velocities): ``v = sum_i sum_p v phi / sum_i sum_p phi``.
+"""
+from __future__ import annotations
+
+import itertools
+
+import numpy as np
+
+KHAWAJA = (-0.8457, 1.6625, 0.1832)
+
+
+def khawaja(phi_cube):
+    """Khawaja et al. correction of a cube volume fraction (eq. 4.8, -)."""
+    a, b, c = KHAWAJA
+    x = np.asarray(phi_cube, float)
+    return ((a * x + b) * x + c) * x
+
+
+def cube_weights(X, radius, edges, corrected=True, normalise=True):
+    """Volume fractions of grains in Cartesian cells (eqs. 4.6-4.8).
+
+    Parameters
+    ----------
+    X : array (n, D)
+        Grain centres (m), D = 2 or 3.
+    radius : array (n,)
+        Grain radii (m).
+    edges : sequence of D arrays
+        Uniform cell edges per axis (m).
+    corrected : bool
+        Apply the Khawaja correction (4.8).
+    normalise : bool
+        Scale each grain's fractions to sum to 1.
+
+    Returns
+    -------
+    grain, cell : int arrays
+        Grain index and flat (C-order) cell index of each nonzero weight.
+    weight : float array
+        Fraction of the grain in the cell (-).
+    """
+    X = np.asarray(X, float)
+    R = np.broadcast_to(np.asarray(radius, float), (len(X),))
+    D = X.shape[1]
+    edges = [np.asarray(e, float) for e in edges]
+    h = [float(e[1] - e[0]) for e in edges]
+    for e, hh in zip(edges, h):
+        if not np.allclose(np.diff(e), hh):
+            raise ValueError("cube weights need uniform cells")
+    nc = [e.size - 1 for e in edges]
+    reach = [int(np.ceil(2 * R.max() / hh)) + 1 for hh in h]
+    first = [np.floor((X[:, k] - R - edges[k][0]) / h[k]).astype(np.int64) for k in range(D)]
+    grains, cells, weights = [], [], []
+    for off in itertools.product(*[range(r) for r in reach]):
+        idx = [first[k] + off[k] for k in range(D)]
+        frac = np.ones(len(X))
+        ok = np.ones(len(X), bool)
+        for k in range(D):
+            lo = edges[k][0] + idx[k] * h[k]
+            hi = lo + h[k]
+            delta = np.minimum(hi, X[:, k] + R) - np.maximum(lo, X[:, k] - R)
+            frac *= np.maximum(delta, 0.0) / (2 * R)
+            ok &= (idx[k] >= 0) & (idx[k] < nc[k]) & (delta > 0)
+        if not ok.any():
+            continue
+        flat = np.ravel_multi_index([i[ok] for i in idx], nc)
+        grains.append(np.flatnonzero(ok))
+        cells.append(flat)
+        weights.append(frac[ok])
+    g = np.concatenate(grains) if grains else np.zeros(0, np.int64)
+    c = np.concatenate(cells) if cells else np.zeros(0, np.int64)
+    w = np.concatenate(weights) if weights else np.zeros(0)
+    if corrected:
+        w = khawaja(w)
+    if normalise:
+        tot = np.bincount(g, w, minlength=len(X))
+        w = w / np.where(tot > 0, tot, 1.0)[g]
+    return g, c, w
+
+
+def solid_fraction(X, radius, edges, **kw):
+    """Solid fraction per cell (-): sum of grain volumes x fractions / cell volume."""
+    X = np.asarray(X, float)
+    D = X.shape[1]
+    g, c, w = cube_weights(X, radius, edges, **kw)
+    R = np.broadcast_to(np.asarray(radius, float), (len(X),))
+    vol = (4.0 / 3.0 * np.pi * R ** 3) if D == 3 else np.pi * R ** 2
+    cell_vol = np.prod([float(e[1] - e[0]) for e in edges])
+    nc = [len(e) - 1 for e in edges]
+    return (np.bincount(c, w * vol[g], minlength=int(np.prod(nc))) / cell_vol).reshape(nc)
+
+
+def observation_velocities(x_start, x_end, delta):
+    """Velocities measured over an observation time (m/s): displacement / delta."""
+    return (np.asarray(x_end, float) - np.asarray(x_start, float)) / float(delta)
+
+
+def average(samples, edges, method):
+    """Mean and variance of one velocity component per cell by a Table 5.1 method.
+
+    Parameters
+    ----------
+    samples : sequence of (X, radius, v)
+        Per sample: grain centres (n, D) (m), radii (n,) (m) and the velocity
+        component (n,) (m/s) -- instantaneous velocities for methods 1, 2, 5,
+        observation velocities (:func:`observation_velocities`) for 3, 4.
+    edges : sequence of D arrays
+        Uniform cell edges (m).
+    method : {1, 2, 3, 4, 5}
+
+    Returns
+    -------
+    mean : array (cells)
+        Time-averaged mean velocity (m/s).
+    var : array (cells)
+        Velocity variance <u^2> (m^2/s^2) by the chosen method.
+    """
+    if method not in (1, 2, 3, 4, 5):
+        raise ValueError(f"method must be 1..5, got {method!r}")
+    nc = [len(e) - 1 for e in edges]
+    K = int(np.prod(nc))
+    per = []
+    for X, R, v in samples:
+        g, c, w = cube_weights(X, R, edges)
+        v = np.asarray(v, float)
+        per.append((np.bincount(c, w, minlength=K), np.bincount(c, w * v[g], minlength=K),
+                    np.bincount(c, w * v[g] ** 2, minlength=K)))
+    S0 = np.array([p[0] for p in per])          # (N_s, K) sum phi
+    S1 = np.array([p[1] for p in per])          # sum phi v
+    S2 = np.array([p[2] for p in per])          # sum phi v^2
+    with np.errstate(invalid="ignore", divide="ignore"):
+        vi = S1 / S0
+        tot = S0.sum(axis=0)
+        mean = S1.sum(axis=0) / tot
+        if method in (1, 3):          # about the per-sample mean
+            var = np.nansum(S2 - 2 * vi * S1 + vi ** 2 * S0, axis=0) / tot
+        elif method in (2, 4):        # about the time-averaged mean
+            var = (S2 - 2 * mean * S1 + mean ** 2 * S0).sum(axis=0) / tot
+        else:                         # temporal variance of the cell means
+            var = np.nanmean((vi - mean) ** 2, axis=0)
+    return mean.reshape(nc), var.reshape(nc)
