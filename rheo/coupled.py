@@ -152,6 +152,7 @@ class SwirlProblem:
                              "(the 1D prescribed-stress solver handles the seed's g = 0 walls)")
         msh = tagged.mesh
         self.tagged, self.model, self.walls, self.load = tagged, model, walls, load
+        self.params, self.degree = dict(params), degree
         self.U_ref, self.d = U_ref, d
         rho_s = load.rho_s
         self.g_star = float(np.sqrt(load.p_ref / rho_s) / d)
@@ -283,11 +284,33 @@ class SwirlProblem:
         mu0 = mu0 or 0.3
         gd0 = ufl.sqrt((u0.dx(0) - u0 / r) ** 2 + u0.dx(1) ** 2) * self.U_ref
         ell0 = fem.Function(Vu)
-        ell0.interpolate(fem.Expression(ufl.ln(ufl.max_value(gd0 / mu0 / self.g_star, 1e-9)),
+        # floor: a hundredth of the mean shear rate, so that no region starts rigid
+        gd_floor = 1e-2 * self.U_ref / self.load.depth
+        ell0.interpolate(fem.Expression(ufl.ln(ufl.max_value(gd0, gd_floor) / mu0 / self.g_star),
                                         Vu.element.interpolation_points))
         self.w.sub(0).interpolate(u0)
         self.w.sub(1).interpolate(ell0)
         self.w.x.scatter_forward()
+
+    def local_start(self, eps: float = 1e-3):
+        """Initial guess for the nonlocal model from the regularised local law
+        on the same mesh and walls (robust by continuation in eps): u from
+        it, and g = gammadot/mu of that flow, i.e. a fluidity consistent with
+        the local rheology everywhere."""
+        params = {k: v for k, v in self.params.items() if k in ("mu_s", "b", "dmu", "I0", "mu_I")}
+        loc = SwirlProblem(self.tagged, "local", params, d=self.d, load=self.load, walls=self.walls,
+                           U_ref=self.U_ref, degree=self.degree, eps=eps)
+        loc.solve()
+        Vu = self.Vu
+        g0 = fem.Function(Vu)
+        floor = 1e-3 * self.U_ref / self.load.depth / float(self.params["mu_s"])
+        g_expr = loc.gammadot_expr / loc.mu_expr
+        g0.interpolate(fem.Expression(ufl.ln(ufl.max_value(g_expr, floor) / self.g_star),
+                                      Vu.element.interpolation_points))
+        self.w.sub(0).interpolate(loc.w)
+        self.w.sub(1).interpolate(g0)
+        self.w.x.scatter_forward()
+        self.history.append(("local start", [h for _, hs in loc.history for h in hs]))
 
     def set_initial(self, u_of_r, g_of_r=None):
         """Initial guess from radial profiles u(r) (m/s) and g(r) (1/s)."""
@@ -318,15 +341,24 @@ class SwirlProblem:
 
     def solve(self, eps: float | None = None, inv_dtau0: float = 100.0, max_steps: int = 100,
               verbose: bool = False):
-        """Steady solve.  Pseudo-time steps in the fluidity (each a Newton
-        solve with inv_dtau (l - l_old) added) while inv_dtau shrinks with the
-        steady residual, then a final steady Newton solve."""
+        """Steady solve.  From rest the nonlocal model starts from the local
+        solution (:meth:`local_start`) and tries Newton directly; if that
+        fails, pseudo-time steps in the fluidity (each a Newton solve with
+        inv_dtau (l - l_old) added) while inv_dtau shrinks with the steady
+        residual, then a final steady Newton solve."""
         if eps is not None:
             self.c["eps"].value = eps
-        if not np.any(self.w.x.array):
-            self.newtonian_start()
         self.history = []
+        if not np.any(self.w.x.array):              # a start from rest
+            self.local_start() if self.model == "cooperative" else self.newtonian_start()
         if self.model == "cooperative":
+            start = self.w.x.array.copy()
+            ok, hist = self._newton("steady Newton from the start")
+            if verbose:
+                print(f"  Newton from the start: {'converged' if ok else 'failed'} in {len(hist) - 1} its")
+            if ok:
+                return self._checked(hist)
+            self.w.x.array[:] = start            # globalise: pseudo-time from the start
             inv_dtau, first, last = inv_dtau0, None, None
             for step in range(max_steps):
                 self._w_old.x.array[:] = self.w.x.array
@@ -344,7 +376,8 @@ class SwirlProblem:
                 if last is not None:
                     inv_dtau *= min(max(res / last, 0.05), 2.0)
                 last = res
-                if inv_dtau < 1e-6 or res < 1e-8 * first or len(hist) <= 2:
+                # steady: the time step no longer matters, or nothing changes any more
+                if inv_dtau < 1e-6 or res < 1e-8 * first or len(hist) == 1:
                     break
             self.c["inv_dtau"].value = 0.0
         else:
@@ -362,9 +395,14 @@ class SwirlProblem:
         ok, hist = self._newton("steady Newton")
         if verbose:
             print(f"  steady Newton: {len(hist) - 1} its, |F| {hist[0]:.3e} -> {hist[-1]:.3e}")
-        if not ok or not np.all(np.isfinite(self.w.x.array)):
+        if not ok:
             raise SolverError(f"coupled swirl solve ({self.model}) did not converge: SNES reason "
                               f"{self.snes.getConvergedReason()}", hist)
+        return self._checked(hist)
+
+    def _checked(self, hist):
+        if not np.all(np.isfinite(self.w.x.array)):
+            raise SolverError(f"coupled swirl solve ({self.model}): non-finite solution", hist)
         return self.w
 
     # ------------------------------------------------------------------ output

@@ -64,7 +64,8 @@ def add_parser(subparsers):
 
 
 def _files(pattern, what):
-    files = glob.glob(pattern)
+    """Files of a glob pattern, or an explicit list of paths, in numeric order."""
+    files = [str(f) for f in pattern] if isinstance(pattern, (list, tuple)) else glob.glob(pattern)
     if not files:
         raise FileNotFoundError(f"no {what} files match {pattern!r}")
     key = lambda f: [int(t) if t.isdigit() else t for t in re.split(r"(\d+)", f)]  # noqa: E731
@@ -90,7 +91,8 @@ def _merge(tables):
 
 
 def load_snapshots(dumps, contacts=None, wall_contacts=None):
-    """Snapshots (:class:`dem.cg.data.Snapshot`) from dump globs, matched by timestep."""
+    """Snapshots (:class:`dem.cg.data.Snapshot`) from dump globs (or lists of
+    paths), matched by timestep."""
     from .data import snapshot
     parts = _read(dumps, "particle")
     cont = _read(contacts, "contact") if contacts else {}
