@@ -55,8 +55,13 @@ def choose_solver(sc, dim: int | None = None) -> tuple[str, str]:
 
 def solve_scene(sc, out: Path, dim: int | None = None, U=None, mu_i=None, quiet=False):
     """Solve every loading case of a scene; write profile CSV/PNG; return profiles."""
+    from ._dolfinx import MPI
     from .figures import overlay, rz_field
     kind, why = choose_solver(sc, dim)
+    rank0 = MPI.COMM_WORLD.rank == 0       # under mpiexec: one writer, collective solves
+    quiet = quiet or not rank0
+    if MPI.COMM_WORLD.size > 1 and kind != "axisymmetric":
+        why += f" (serial on each of {MPI.COMM_WORLD.size} ranks: the problem is too small to split)"
     if not quiet:
         print(f"{sc.name}: {sc.model.name} model, {why}")
     if kind == "radial":
@@ -82,22 +87,26 @@ def solve_scene(sc, out: Path, dim: int | None = None, U=None, mu_i=None, quiet=
                 surf = res["surface"]
                 zone = shear_zone(surf.r, surf["omega"], value / sc.geometry.split_radius)
                 prof.meta["shear_zone"] = surf.meta["shear_zone"] = zone
-                surf.to_csv(where / "surface_profile.csv")
-                surf.plot(where / "surface_profile.png", title=title + " (surface)")
-            res["rz"].to_csv(where / "rz.csv")
-            rz_field(res["rz"], where / "rz_v.png", "v", title)
-            solver.write_fields(res["fields"], where / "fields.xdmf")
+                if rank0:
+                    surf.to_csv(where / "surface_profile.csv")
+                    surf.plot(where / "surface_profile.png", title=title + " (surface)")
+            if rank0:
+                res["rz"].to_csv(where / "rz.csv")
+                rz_field(res["rz"], where / "rz_v.png", "v", title)
+            solver.write_fields(res["fields"], where / "fields.xdmf")      # collective
         else:
             prof = solver.solve(**{case: value})
         prof.meta["title"] = title
-        prof.to_csv(where / "profile.csv")
-        prof.plot(where / "profile.png")
+        prof.meta["mpi_ranks"] = MPI.COMM_WORLD.size
+        if rank0:
+            prof.to_csv(where / "profile.csv")
+            prof.plot(where / "profile.png")
         profiles.append(prof)
         if not quiet:
             extra = f", shear zone {prof.meta['shear_zone']}" if "shear_zone" in prof.meta else ""
             print(f"  {case} = {value:g}: mu_i = {prof.meta.get('mu_i')}, U = {prof.meta['U']:.6g} m/s"
                   f"{extra} -> {where / 'profile.csv'}")
-    if len(cases) > 1:
+    if len(cases) > 1 and rank0:
         overlay(profiles, out / "profiles.png", labels=[f"{k} = {v:g}" for k, v in cases])
     return profiles
 

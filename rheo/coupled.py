@@ -51,7 +51,7 @@ import basix.ufl
 import numpy as np
 
 from . import constitutive as law
-from ._dolfinx import PETSc, dolfinx, ufl
+from ._dolfinx import MPI, PETSc, dolfinx, ufl
 from .fluidity import SolverError
 
 fem = dolfinx.fem
@@ -349,7 +349,8 @@ class SwirlProblem:
         if eps is not None:
             self.c["eps"].value = eps
         self.history = []
-        if not np.any(self.w.x.array):              # a start from rest
+        comm = self.W.mesh.comm
+        if not comm.allreduce(bool(np.any(self.w.x.array)), op=MPI.LOR):   # a start from rest
             self.local_start() if self.model == "cooperative" else self.newtonian_start()
         if self.model == "cooperative":
             start = self.w.x.array.copy()
@@ -401,7 +402,8 @@ class SwirlProblem:
         return self._checked(hist)
 
     def _checked(self, hist):
-        if not np.all(np.isfinite(self.w.x.array)):
+        finite = self.W.mesh.comm.allreduce(bool(np.all(np.isfinite(self.w.x.array))), op=MPI.LAND)
+        if not finite:
             raise SolverError(f"coupled swirl solve ({self.model}): non-finite solution", hist)
         return self.w
 
@@ -418,8 +420,16 @@ class SwirlProblem:
         exprs = {"gammadot": self.gammadot_expr, "mu": self.mu_expr}
         if self.g_expr is not None:
             exprs["g"] = self.g_expr
+        # L2 projections: gradient fields are discontinuous, and projecting
+        # (unlike nodal interpolation) does not depend on the mesh partition
+        msh = self.W.mesh
+        trial, test = ufl.TrialFunction(Vu), ufl.TestFunction(Vu)
+        dx = ufl.Measure("dx", domain=msh, metadata={"quadrature_degree": 2 * self.degree + 2})
         for name, expr in exprs.items():
-            f = fem.Function(Vu, name=name)
-            f.interpolate(fem.Expression(expr, Vu.element.interpolation_points))
+            f = fem.petsc.LinearProblem(
+                trial * test * dx, expr * test * dx, petsc_options_prefix=f"rheo_proj_{name}_{id(self)}_",
+                petsc_options={"ksp_type": "preonly", "pc_type": "lu",
+                               "pc_factor_mat_solver_type": "mumps"}).solve()
+            f.name = name
             out[name] = f
         return out

@@ -1,0 +1,29 @@
+"""`mpiexec -n 2 rheo solve` (dolfinx/PETSc distributed) gives the serial result."""
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from rheo.profile import Profile, compare
+
+ROOT = Path(__file__).resolve().parents[1]
+BIN = Path(sys.executable).parent
+
+
+@pytest.mark.skipif(not (BIN / "mpiexec").exists(), reason="the venv's mpiexec (MPICH wheel) is missing")
+def test_two_ranks_match_serial(tmp_path):
+    scene = ROOT / "examples" / "annular_seed_rz.toml"
+    rheo = shutil.which("rheo", path=str(BIN)) or str(BIN / "rheo")
+    runs = {}
+    for n in (1, 2):
+        out = tmp_path / f"np{n}"
+        cmd = [str(BIN / "mpiexec"), "-n", str(n), rheo, "solve", str(scene), "--U", "0.054", "--out", str(out)]
+        res = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
+        assert res.returncode == 0, res.stderr[-2000:]
+        runs[n] = Profile.read_csv(out / "profile.csv")
+        assert (out / "fields.xdmf").exists()
+    assert runs[2].meta["mpi_ranks"] == 2
+    for field in ("v", "g", "mu", "gammadot"):
+        assert compare(runs[2], runs[1], field)["rel_l2"] < 1e-9, field
