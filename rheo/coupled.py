@@ -330,6 +330,30 @@ class SwirlProblem:
         self.history.append((label, hist))
         return reason > 0, hist
 
+    def _pseudo_time(self, inv_dtau0, max_steps, verbose):
+        """Pseudo-time steps in the fluidity with switched evolution relaxation."""
+        inv_dtau, first, last = inv_dtau0, None, None
+        for step in range(max_steps):
+            self._w_old.x.array[:] = self.w.x.array
+            self.c["inv_dtau"].value = inv_dtau
+            ok, hist = self._newton(f"pseudo-time {step}: 1/dtau = {inv_dtau:.2e}")
+            if not ok:
+                self.w.x.array[:] = self._w_old.x.array
+                inv_dtau *= 10.0
+                continue
+            res = self._steady_residual()
+            if verbose:
+                print(f"  pseudo-time {step}: 1/dtau = {inv_dtau:.2e}, {len(hist) - 1} Newton its, "
+                      f"steady residual {res:.3e}")
+            first = res if first is None else first
+            if last is not None:
+                inv_dtau *= min(max(res / last, 0.05), 2.0)
+            last = res
+            # steady: the time step no longer matters, or nothing changes any more
+            if inv_dtau < 1e-6 or res < 1e-8 * first or len(hist) == 1:
+                break
+        self.c["inv_dtau"].value = 0.0
+
     def _steady_residual(self) -> float:
         saved = float(self.c["inv_dtau"].value)
         self.c["inv_dtau"].value = 0.0
@@ -345,7 +369,9 @@ class SwirlProblem:
         solution (:meth:`local_start`) and tries Newton directly; if that
         fails, pseudo-time steps in the fluidity (each a Newton solve with
         inv_dtau (l - l_old) added) while inv_dtau shrinks with the steady
-        residual, then a final steady Newton solve."""
+        residual, then a steady Newton solve (up to three rounds).  The local
+        law is solved by continuation in its regularisation eps, from 10
+        down to the target."""
         if eps is not None:
             self.c["eps"].value = eps
         self.history = []
@@ -360,39 +386,27 @@ class SwirlProblem:
             if ok:
                 return self._checked(hist)
             self.w.x.array[:] = start            # globalise: pseudo-time from the start
-            inv_dtau, first, last = inv_dtau0, None, None
-            for step in range(max_steps):
-                self._w_old.x.array[:] = self.w.x.array
-                self.c["inv_dtau"].value = inv_dtau
-                ok, hist = self._newton(f"pseudo-time {step}: 1/dtau = {inv_dtau:.2e}")
-                if not ok:
-                    self.w.x.array[:] = self._w_old.x.array
-                    inv_dtau *= 10.0
-                    continue
-                res = self._steady_residual()
+            for attempt in range(3):                # rounds of pseudo-time, each ended by Newton
+                self._pseudo_time(inv_dtau0, max_steps, verbose)
+                ok, hist = self._newton(f"steady Newton after pseudo-time round {attempt}")
                 if verbose:
-                    print(f"  pseudo-time {step}: 1/dtau = {inv_dtau:.2e}, {len(hist) - 1} Newton its, "
-                          f"steady residual {res:.3e}")
-                first = res if first is None else first
-                if last is not None:
-                    inv_dtau *= min(max(res / last, 0.05), 2.0)
-                last = res
-                # steady: the time step no longer matters, or nothing changes any more
-                if inv_dtau < 1e-6 or res < 1e-8 * first or len(hist) == 1:
-                    break
-            self.c["inv_dtau"].value = 0.0
-        else:
-            # viscoplastic local law: continuation in the regularisation, largest first
-            target = float(self.c["eps"].value)
-            path = list(10.0 ** np.arange(1.0, np.log10(target) - 1e-9, -0.5))
-            for e in path:
-                self.c["eps"].value = e
-                ok, hist = self._newton(f"continuation eps = {e:.0e}")
-                if verbose:
-                    print(f"  eps = {e:.0e}: {len(hist) - 1} Newton its")
-                if not ok:
-                    raise SolverError(f"local mu(I) continuation failed at eps = {e:g}", hist)
-            self.c["eps"].value = target
+                    print(f"  steady Newton: {len(hist) - 1} its, |F| {hist[0]:.3e} -> {hist[-1]:.3e}")
+                if ok:
+                    return self._checked(hist)
+                inv_dtau0 = max(inv_dtau0 / 10, 1.0)
+            raise SolverError(f"coupled swirl solve ({self.model}) did not converge after 3 rounds "
+                              f"of pseudo-time continuation (SNES reason {self.snes.getConvergedReason()})",
+                              hist)
+        # viscoplastic local law: continuation in the regularisation, largest first
+        target = float(self.c["eps"].value)
+        for e in 10.0 ** np.arange(1.0, np.log10(target) - 1e-9, -0.5):
+            self.c["eps"].value = e
+            ok, hist = self._newton(f"continuation eps = {e:.0e}")
+            if verbose:
+                print(f"  eps = {e:.0e}: {len(hist) - 1} Newton its")
+            if not ok:
+                raise SolverError(f"local mu(I) continuation failed at eps = {e:g}", hist)
+        self.c["eps"].value = target
         ok, hist = self._newton("steady Newton")
         if verbose:
             print(f"  steady Newton: {len(hist) - 1} its, |F| {hist[0]:.3e} -> {hist[-1]:.3e}")
