@@ -218,7 +218,7 @@ def main(argv=None):
     rep()
     rep("solve_bvp candidates (tol, initial nodes per piece -> final nodes)")
     rep(f"{'tol':>8} {'nodes':>6} {'final':>6} {'err g':>10} {'err v':>10} {'time ms':>9}")
-    bvp_best = None
+    bvp_best = bvp_asked = None
     for tol, nodes in bvp_grid:
         try:
             run = bvp_run(case, tol, nodes, bvp_repeats)
@@ -230,6 +230,8 @@ def main(argv=None):
             f"{fmt_e(run['err_v']):>10} {run['t'] * 1e3:>9.3f}{mark}")
         if ok(run) and (bvp_best is None or run["t"] < bvp_best["t"]):
             bvp_best = run
+        if ok(run) and tol <= 1e-6 and (bvp_asked is None or run["t"] < bvp_asked["t"]):
+            bvp_asked = run
     rep("(* = reaches 1e-6 on both errors)")
     rep()
     if fe_best and bvp_best:
@@ -247,7 +249,11 @@ def main(argv=None):
         rep(f"  target one solve <= {TARGET_TIME * 1e3:.0f} ms: {'MET' if met_t else 'NOT MET'} "
             f"({fe_best['t'] * 1e3:.3f} ms)")
         rep(f"  target >= {TARGET_RATIO:.0f}x faster than solve_bvp at 1e-6: "
-            f"{'MET' if met_r else 'NOT MET'} ({ratio:.1f}x)")
+            f"{'MET' if met_r else 'NOT MET'} ({ratio:.1f}x against the fastest solve_bvp "
+            "configuration found by scanning tolerances with the answer known)")
+        if bvp_asked:
+            rep(f"  against solve_bvp asked for tol <= 1e-6 (what a user wanting 1e-6 sets; fastest "
+                f"initial mesh): {bvp_asked['t'] * 1e3:.3f} ms -> {bvp_asked['t'] / fe_best['t']:.1f}x")
     else:
         rep("no configuration reached 1e-6 for " + ("FE" if not fe_best else "solve_bvp"))
     if fe_best:
