@@ -365,9 +365,10 @@ class SwirlProblem:
 
     def solve(self, eps: float | None = None, inv_dtau0: float = 100.0, max_steps: int = 100,
               verbose: bool = False):
-        """Steady solve.  From rest the nonlocal model starts from the local
-        solution (:meth:`local_start`) and tries Newton directly; if that
-        fails, pseudo-time steps in the fluidity (each a Newton solve with
+        """Steady solve.  The nonlocal model tries Newton (25 iterations) from
+        the given state or, from rest, from the Newtonian field
+        (:meth:`newtonian_start`) and then from the local solution
+        (:meth:`local_start`); if that fails, pseudo-time steps in the fluidity (each a Newton solve with
         inv_dtau (l - l_old) added) while inv_dtau shrinks with the steady
         residual, then a steady Newton solve (up to three rounds).  The local
         law is solved by continuation in its regularisation eps, from 10
@@ -376,15 +377,24 @@ class SwirlProblem:
             self.c["eps"].value = eps
         self.history = []
         comm = self.W.mesh.comm
-        if not comm.allreduce(bool(np.any(self.w.x.array)), op=MPI.LOR):   # a start from rest
-            self.local_start() if self.model == "cooperative" else self.newtonian_start()
+        from_rest = not comm.allreduce(bool(np.any(self.w.x.array)), op=MPI.LOR)
         if self.model == "cooperative":
-            start = self.w.x.array.copy()
-            ok, hist = self._newton("steady Newton from the start")
-            if verbose:
-                print(f"  Newton from the start: {'converged' if ok else 'failed'} in {len(hist) - 1} its")
-            if ok:
-                return self._checked(hist)
+            # starts tried in turn: the given state, or from rest the Newtonian
+            # field (cheap) and then the local solution (robust)
+            starts = [self.newtonian_start, self.local_start] if from_rest else [None]
+            max_it = self.snes.getTolerances()[3]
+            for make in starts:
+                if make is not None:
+                    make()
+                start = self.w.x.array.copy()
+                self.snes.setTolerances(max_it=25)          # a quick try from each start
+                ok, hist = self._newton("steady Newton from " + (make.__name__ if make else "the given state"))
+                self.snes.setTolerances(max_it=max_it)
+                if verbose:
+                    print(f"  Newton from {make.__name__ if make else 'the given state'}: "
+                          f"{'converged' if ok else 'failed'} in {len(hist) - 1} its")
+                if ok:
+                    return self._checked(hist)
             self.w.x.array[:] = start            # globalise: pseudo-time from the start
             for attempt in range(3):                # rounds of pseudo-time, each ended by Newton
                 self._pseudo_time(inv_dtau0, max_steps, verbose)
@@ -397,6 +407,8 @@ class SwirlProblem:
             raise SolverError(f"coupled swirl solve ({self.model}) did not converge after 3 rounds "
                               f"of pseudo-time continuation (SNES reason {self.snes.getConvergedReason()})",
                               hist)
+        if from_rest:
+            self.newtonian_start()
         # viscoplastic local law: continuation in the regularisation, largest first
         target = float(self.c["eps"].value)
         for e in 10.0 ** np.arange(1.0, np.log10(target) - 1e-9, -0.5):

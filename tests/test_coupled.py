@@ -143,13 +143,17 @@ def test_clear_errors(seed_scene):
             "bocquet", r_w=1e-3, delta_B=1e-3, beta=1.2))
 
 
-def test_non_convergence_reports_history(seed_scene):
-    sc = _seed_rz(seed_scene)
-    solver = axisymmetric.AxisymmetricSolver(sc)
-    prob = solver.problem(0.054)
-    prob.snes.setTolerances(max_it=1)
-    with pytest.raises(SolverError, match="residual history"):
-        prob.solve(max_steps=1)
+def test_non_convergence_reports_history(seed_scene, monkeypatch):
+    """When no Newton solve converges, the error carries the residual history."""
+    prob = axisymmetric.AxisymmetricSolver(_seed_rz(seed_scene)).problem(0.054)
+
+    def failing(label):
+        prob.history.append((label, [1.0, 0.5]))
+        return False, [1.0, 0.5]
+
+    monkeypatch.setattr(prob, "_newton", failing)
+    with pytest.raises(SolverError, match=r"residual history: \[1.000e\+00, 5.000e-01\]"):
+        prob.solve(max_steps=2)
 
 
 def test_barker_gray_partial_regularisation(seed_scene):
