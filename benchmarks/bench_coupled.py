@@ -96,7 +96,9 @@ def main(argv=None):
     p(f"# command: {command()}")
     p(f"# date: {time.strftime('%Y-%m-%dT%H:%M:%S%z')}")
     p(f"# versions: {versions()}")
-    p("# machine: 2 shared cores; wall-clock times after a warm-up solve (forms compiled)")
+    import os
+    p("# machine: 2 shared cores; wall-clock times after a warm-up solve (forms compiled); "
+      f"load average at start {os.getloadavg()[0]:.1f}")
     p()
     p("## (a) P2, uniform meshes: cost and error against mesh size")
     p(f"{'h/gap':>8} {'dofs':>8} {'Newton':>7} {'time s':>8} {'err v':>10} {'err g':>10}")
