@@ -29,8 +29,19 @@ UNITS = {
     "v": "m/s", "v_planar": "m/s", "omega": "rad/s",
     "gammadot": "1/s", "mu": "1", "I": "1", "g": "1/s",
     "T": "m^2/s^2", "sqrt_T": "m/s", "phi": "1", "p": "Pa", "tau": "Pa",
-    "xi": "m", "F": "1",
+    "xi": "m", "F": "1", "F_zk": "1",
+    "rho": "kg/m^3", "v_r": "m/s", "v_z": "m/s", "gammadot_cd": "1/s",
+    "T_r": "m^2/s^2", "T_theta": "m^2/s^2", "T_z": "m^2/s^2",
+    "p_k": "Pa", "p_c": "Pa", "p_733": "Pa", "p_atom": "Pa", "tau_733": "Pa", "tau_atom": "Pa",
 }
+
+
+def unit_of(name: str) -> str:
+    """SI unit of a field name (standard errors share their field's unit)."""
+    base = name.removesuffix("_se")
+    if base.startswith("sigma_"):
+        return "Pa"
+    return UNITS.get(base, "1")
 
 
 class ProfileError(ValueError):
@@ -59,7 +70,7 @@ class Profile:
                 shape = arr.shape
             if arr.shape != shape:
                 raise ProfileError(f"field {name!r} has shape {arr.shape}, grid has {shape}")
-            self.units.setdefault(name, UNITS.get(name.removesuffix("_se"), "1"))
+            self.units.setdefault(name, unit_of(name))
         self.coords = {k: np.asarray(v, float) for k, v in self.coords.items()}
         self.fields = {k: np.asarray(v, float) for k, v in self.fields.items()}
         self.meta.setdefault("command", command())
@@ -118,7 +129,7 @@ class Profile:
         for col in header.split(","):
             name, _, unit = col.strip().partition(" [")
             names.append(name)
-            units[name] = unit.rstrip("]") if unit else UNITS.get(name, "1")
+            units[name] = unit.rstrip("]") if unit else unit_of(name)
         data = _read_numeric(path, len(names), skip)
         missing = [c for c in coords if c not in names]
         if missing:
