@@ -1,0 +1,68 @@
+"""Collect the committed subset of a finished reference run.
+
+    .venv/bin/python validation/dem_reference/reference/collect.py NAME [RUNS_DIR]
+
+Copies, from runs/reference/NAME/ into validation/dem_reference/reference/NAME/:
+the scene, the generated inputs, the manifest, the thermo history
+(torque and lid force), the LIGGGHTS log (gzipped), KEEP evenly spaced
+gzipped snapshots with their contact dumps, and the coarse-grained radial
+profile over the steady window (after the torque plateau) with its figure.
+"""
+from __future__ import annotations
+
+import gzip
+import json
+import shutil
+import sys
+from pathlib import Path
+
+from dem.cg import Radial, coarse_grain
+from dem.cg.cli import load_snapshots
+from rheo import scene as scenes
+
+HERE = Path(__file__).parent
+KEEP = 4
+
+
+def step_of(path: Path) -> int:
+    return int(path.name.split(".")[1])
+
+
+def main(argv):
+    name = argv[0]
+    runs = Path(argv[1]) if len(argv) > 1 else HERE.parents[2] / "runs" / "reference"
+    run, dest = runs / name, HERE / name
+    man = json.loads((run / "manifest.json").read_text())
+    if man.get("state") != "finished":
+        raise SystemExit(f"{run}: state {man.get('state')!r}, not finished; resume it with run_all.sh")
+    dest.mkdir(parents=True, exist_ok=True)
+    for f in ("scene.toml", "manifest.json", "history.csv", "plate.stl", *[p.name for p in run.glob("in*.dem")]):
+        shutil.copy2(run / f, dest / f)
+    with open(run / "log.liggghts", "rb") as src, gzip.open(dest / "log.liggghts.gz", "wb") as out:
+        shutil.copyfileobj(src, out)
+    snaps = sorted((run / "snap").glob("snap.*.dump.gz"), key=step_of)
+    conts = {step_of(p): p for p in (run / "contacts").glob("contacts.*.dump.gz")}
+    st = man.get("steady_state") or {}
+    t0 = st.get("t_steady") or 0.0
+    dt = man["config"]["dt"]
+    start = man["schedule"]["shear_start_step"]
+    steady = [p for p in snaps if (step_of(p) - start) * dt >= t0 and step_of(p) in conts]
+    pick = steady[:: max(1, len(steady) // KEEP)][:KEEP]
+    for sub in ("snap", "contacts"):
+        (dest / sub).mkdir(exist_ok=True)
+    for p in pick:
+        shutil.copy2(p, dest / "snap" / p.name)
+        shutil.copy2(conts[step_of(p)], dest / "contacts" / conts[step_of(p)].name)
+    sc = scenes.load(run / "scene.toml")
+    data = load_snapshots([str(p) for p in steady], [str(conts[step_of(p)]) for p in steady])
+    geo, d = sc.geometry, sc.material.d
+    prof = coarse_grain(data, Radial.between(geo.r_in, geo.r_out, 40), w=d, d=d,
+                        rho_s=sc.material.rho_s, n_batches=10,
+                        meta={"run": name, "steady_from_s": t0, "snapshots": len(steady)})
+    prof.to_csv(dest / "cg_profile.csv")
+    prof.plot(dest / "cg_profile.png", fields=["phi", "v", "gammadot", "T", "p", "tau", "mu", "g"])
+    print(f"{dest}: {len(pick)} snapshots kept, profile over {len(steady)} steady snapshots")
+
+
+if __name__ == "__main__":
+    main(sys.argv[1:])
