@@ -2,6 +2,7 @@
 with the 1D prescribed-stress solution, regularisation insensitivity, local
 mu(I) regularisations, extremes and clear errors."""
 from dataclasses import replace
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -167,3 +168,30 @@ def test_barker_gray_partial_regularisation(seed_scene):
     fast = np.interp(prof.r, ref.r, ref["I"]) > 1.5 * 0.1 * I0                # above I_N = I0/10
     assert fast.sum() > 5
     assert compare(prof, ref, "gammadot", mask=fast)["rel_l2"] < 0.05
+
+
+def test_free_surface_split_bottom_converges():
+    """p -> 0 at a free surface (split-bottom cell, coarse mesh): finite fields,
+    a shear zone near the split that widens upwards."""
+    from rheo import scene as scenes
+    sc = scenes.load(Path(__file__).resolve().parents[1] / "examples" / "split_bottom.toml")
+    sc = replace(sc, geometry=replace(sc.geometry, depth=0.01),
+                 numerics=replace(sc.numerics, h=4e-3, h_wall=1e-3))
+    res = axisymmetric.AxisymmetricSolver(sc).solve(sc.loading.U[0])
+    top = res["surface"]
+    assert all(np.all(np.isfinite(v)) for k, v in top.fields.items() if k != "I")
+    zone = axisymmetric.shear_zone(top.r, top["omega"], sc.loading.U[0] / sc.geometry.split_radius)
+    assert 0.075 < zone["R_c"] < 0.086 and 0 < zone["W"] < 0.02
+
+
+def test_small_A_approaches_local(seed_scene):
+    """A -> 0: the nonlocal solution tends to the local one where it flows."""
+    sc = _seed_rz(seed_scene)
+    loc = radial.RadialSolver(replace(sc.with_model("local"), numerics=seed_scene.numerics)).solve(U=0.054)
+    errs = []
+    for A in (0.4, 0.1):
+        prof = axisymmetric.AxisymmetricSolver(sc.with_model("cooperative", A=A)).solve(0.054)["mid"]
+        assert all(np.all(np.isfinite(v)) for v in prof.fields.values())
+        near = prof.r < prof.r[0] + 2 * sc.material.d
+        errs.append(compare(prof, loc, "v", mask=near)["rel_l2"])
+    assert errs[1] < errs[0], errs
