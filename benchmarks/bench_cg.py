@@ -19,6 +19,13 @@ normal force + 30 % tangential):
 * ``rheo full``: the default method: exact contact line integrals (7.32),
   fluctuations about the mean at the grain, analytic derivatives.
 
+Both rheo rows run on the compiled engine (:mod:`dem.cg._jit1d`, numba) and,
+for comparison in the same run, on the numpy engine (``RHEO_CG_ENGINE=numpy``,
+the code before the compiled kernels).  Timed numbers are steady state: the
+first call of a process (numba import and loading the cached machine code, or
+compiling it in a fresh checkout) is excluded and reported separately -- the
+compile cost is measured in a subprocess with an empty ``NUMBA_CACHE_DIR``.
+
 Usage: ``python benchmarks/bench_cg.py [--out benchmarks/results/bench_cg.txt]``.
 """
 from __future__ import annotations
@@ -28,14 +35,16 @@ import datetime
 import math
 import os
 import platform
+import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
 import numpy as np
 from scipy.spatial import cKDTree
 
-from dem.cg import Contacts, Gaussian, Radial, Snapshot, derive, moments
+from dem.cg import Contacts, Gaussian, Radial, Snapshot, _sum1d, derive, moments
 from rheo.provenance import atomic_write_text, command, versions
 
 R_IN, R_OUT, D, RHO_S = 0.016, 0.02365, 1.07e-3, 1050.0
@@ -155,6 +164,40 @@ def rheo_like_for_like(snap, co, k):
                   co)[0]
 
 
+_FIRST_CALL = """
+import sys, time
+sys.path.insert(0, {here!r})
+import bench_cg as b
+from dem.cg import Gaussian, Radial
+snap, H = b.make_snapshot(20000)
+co = Radial.between(b.R_IN, b.R_OUT, b.N_BINS, z_range=(0.0, H))
+k = Gaussian(b.D)
+t = time.perf_counter(); b.rheo_full(snap, co, k); first = time.perf_counter() - t
+t = time.perf_counter(); b.rheo_full(snap, co, k); second = time.perf_counter() - t
+print(first - second)
+"""
+
+
+def compile_seconds():
+    """First-call overhead of the compiled engine in a fresh process with an
+    empty numba cache (compiling every kernel), seconds; NaN if it fails."""
+    with tempfile.TemporaryDirectory() as cache:
+        env = dict(os.environ, NUMBA_CACHE_DIR=cache, RHEO_CG_ENGINE="jit")
+        res = subprocess.run([sys.executable, "-c", _FIRST_CALL.format(here=str(Path(__file__).parent))],
+                             capture_output=True, text=True, env=env)
+    try:
+        return float(res.stdout.strip().splitlines()[-1])
+    except (ValueError, IndexError):
+        return float("nan")
+
+
+_COMPARE = ("phi", "v", "omega", "gammadot", "T", "p", "tau", "sigma_rt")
+
+
+def _rel(a, b):
+    return float(np.nanmax(np.abs(a - b)) / np.nanmax(np.abs(b)))
+
+
 def _best(fn, repeats):
     times = []
     for _ in range(repeats):
@@ -169,6 +212,8 @@ def main(argv=None):
     ap.add_argument("--out", default=str(Path(__file__).parent / "results" / "bench_cg.txt"))
     ap.add_argument("--repeats", type=int, default=7)
     ap.add_argument("--seed-repeats", type=int, default=2)
+    ap.add_argument("--no-compile", dest="compile", action="store_false",
+                    help="skip measuring the compile time in a fresh process")
     args = ap.parse_args(argv)
     t0 = time.perf_counter()
     snap, H = make_snapshot()
@@ -177,12 +222,29 @@ def main(argv=None):
                          stress=per_atom_stress(snap))
     co = Radial.between(R_IN, R_OUT, N_BINS, z_range=(0.0, H))
     k = Gaussian(D)
-    rheo_full(snap, co, k)                                           # warm-up
+    _sum1d.ENGINE = "jit"
+    t = time.perf_counter()
+    rheo_full(snap, co, k)                   # first call: numba import + cached machine code
+    t_first = time.perf_counter() - t
+    rheo_like_for_like(snap_atom, co, k)
     full = _best(lambda: rheo_full(snap, co, k), args.repeats)
     like = _best(lambda: rheo_like_for_like(snap_atom, co, k), args.repeats)
+    t_first -= full[0]
+    _sum1d.ENGINE = "numpy"
+    rheo_full(snap, co, k)
+    full_np = _best(lambda: rheo_full(snap, co, k), max(3, args.repeats // 2))
+    like_np = _best(lambda: rheo_like_for_like(snap_atom, co, k), max(3, args.repeats // 2))
+    _sum1d.ENGINE = "jit"
     stress_t = _best(lambda: per_atom_stress(snap), 3)
     seed = _best(lambda: seed_port(snap, (0.0, H)), args.seed_repeats)
+    t_compile = compile_seconds() if args.compile else float("nan")
     like_t = like[0] + stress_t[0]          # the like-for-like run needs the per-grain stresses too
+    like_np_t = like_np[0] + stress_t[0]
+    try:
+        from importlib.metadata import version
+        numba_v = version("numba")
+    except Exception:                        # noqa: BLE001 - only for the report
+        numba_v = "?"
     F, S = full[2], seed[2]
     bulk = (co.centres > R_IN + 3 * D) & (co.centres < R_OUT - 3 * D)
     seed_r = np.linspace(0.015, 0.025, N_BINS + 1)
@@ -195,15 +257,27 @@ def main(argv=None):
         f"machine: {platform.machine()} {platform.processor() or ''} python {platform.python_version()}, "
         f"{os.cpu_count()} cores, load average {' '.join(f'{x:.2f}' for x in os.getloadavg())} "
         "(cores shared with other jobs: timings scatter)",
-        f"versions: {versions()}",
+        f"versions: {versions()}, numba {numba_v}",
         f"snapshot: {snap.n} grains, {len(snap.contacts)} contacts, walls {R_IN} / {R_OUT} m, "
         f"d = {D} m, bed height {H:.4f} m (synthetic, built in {t_make:.2f} s, not timed)",
         "",
-        f"{'method':<34}{'best (s)':>10}{'median (s)':>12}{'speed-up':>10}",
-        f"{'seed port (Appendix E, 63 x 40)':<34}{seed[0]:>10.3f}{seed[1]:>12.3f}{1.0:>10.1f}",
-        f"{'rheo like-for-like (7.33, probe)':<34}{like_t:>10.3f}{like[1] + stress_t[1]:>12.3f}"
+        "steady-state times, all measured in this run (best and median of repeats); the",
+        "like-for-like rows include the per-grain stresses (bincount, "
+        f"{stress_t[0]:.3f} s) the seed's route needs",
+        f"{'method':<40}{'best (s)':>10}{'median (s)':>12}{'speed-up':>10}",
+        f"{'seed port (Appendix E, 63 x 40)':<40}{seed[0]:>10.3f}{seed[1]:>12.3f}{1.0:>10.1f}",
+        f"{'rheo like-for-like, numpy engine':<40}{like_np_t:>10.3f}{like_np[1] + stress_t[1]:>12.3f}"
+        f"{seed[0] / like_np_t:>10.1f}",
+        f"{'rheo full, numpy engine':<40}{full_np[0]:>10.3f}{full_np[1]:>12.3f}{seed[0] / full_np[0]:>10.1f}",
+        f"{'rheo like-for-like (7.33, probe)':<40}{like_t:>10.3f}{like[1] + stress_t[1]:>12.3f}"
         f"{seed[0] / like_t:>10.1f}",
-        f"{'rheo full (7.32 line integrals)':<34}{full[0]:>10.3f}{full[1]:>12.3f}{seed[0] / full[0]:>10.1f}",
+        f"{'rheo full (7.32 line integrals)':<40}{full[0]:>10.3f}{full[1]:>12.3f}{seed[0] / full[0]:>10.1f}",
+        "",
+        f"compiled vs numpy engine: full {full_np[0] / full[0]:.1f}x, like-for-like "
+        f"{like_np_t / like_t:.1f}x faster",
+        f"first call of a process (not in the times above): {t_first:.2f} s with the numba cache "
+        f"(dem/cg/__pycache__), {t_compile:.1f} s compiling all kernels in a fresh checkout "
+        "(once; then cached)",
         "",
         f"target <= 0.3 s for the full method: {'met' if full[0] <= 0.3 else 'NOT met'} ({full[0]:.3f} s)",
         f"target >= 30x faster than the seed port: like-for-like "
@@ -214,6 +288,8 @@ def main(argv=None):
         f"{np.max(np.abs(F['v'][bulk] / v_seed - 1)):.3f} (the port samples one z, rheo the whole bed);",
         f"  rheo full: p = {np.nanmean(F['p'][bulk]):.1f} Pa, mass error "
         f"{moments(snap, co, k, contact_method='none').info['mass_in_domain'] / snap.mass.sum() - 1:.1e}",
+        "  compiled vs numpy engine, max |difference| / max |field| over "
+        + ", ".join(f"{n} {_rel(F[n], full_np[2][n]):.0e}" for n in _COMPARE),
     ]
     text = "\n".join(lines) + "\n"
     print(text)

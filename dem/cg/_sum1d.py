@@ -4,12 +4,21 @@
 
     S[j, :] = sum_i prim(probes[j] - q[i]) * Q[i, :]
 
-Nodes are sorted once and processed in blocks; each block only meets the
-probes within the cutoff of its nodes (a dense ``exp``/``erf`` tile and one
-BLAS product per block).  The primitives that do not vanish beyond the cutoff
-(``G``: 1 above ``c``; ``H``: ``x`` above ``c``) get the contribution of far
-blocks through prefix sums, so the work stays proportional to the number of
-(node, probe) pairs within the cutoff.
+Two engines give the same sums to round-off:
+
+* ``jit`` (default, :mod:`dem.cg._jit1d`, numba): nodes are binned on a fine
+  grid with their Taylor moments (truncation ~1e-20 of the kernel's peak);
+  no ``exp``/``erf`` per (node, probe) pair, about 9 multiply-adds per node
+  and weight column.  Pair-by-pair sums when there are few nodes.  It
+  declines (and the numpy engine runs) for non-finite positions or a moment
+  table over ``_jit1d.MAX_TABLE`` doubles.
+* ``numpy`` (``RHEO_CG_ENGINE=numpy``, or numba missing): nodes are sorted
+  once and processed in blocks; each block only meets the probes within the
+  cutoff of its nodes (a dense ``exp``/``erf`` tile and one BLAS product per
+  block).  The primitives that do not vanish beyond the cutoff (``G``: 1
+  above ``c``; ``H``: ``x`` above ``c``) get the contribution of far blocks
+  through prefix sums, so the work stays proportional to the number of
+  (node, probe) pairs within the cutoff.
 
 Primitive names: ``W`` (kernel), ``dW`` (derivative with respect to the probe
 position), ``d2W`` (second derivative), ``G`` (integral of W, the CDF),
@@ -25,9 +34,29 @@ from scipy.special import erf
 from .kernels import SQRT2, SQRT2PI
 
 _TILE = 1 << 15          # target number of (probe, node) pairs per block
-#: worker threads for the block loop (numpy releases the GIL in its loops);
-#: set from the environment variable RHEO_CG_THREADS (default 1).
+#: worker threads for the numpy engine's block loop (numpy releases the GIL in
+#: its loops); set from the environment variable RHEO_CG_THREADS (default 1).
 THREADS = int(os.environ.get("RHEO_CG_THREADS", "1"))
+#: "jit" (default): the compiled Taylor-moment engine of :mod:`dem.cg._jit1d`
+#: (numba); "numpy": the tile engine below.  From RHEO_CG_ENGINE.
+ENGINE = os.environ.get("RHEO_CG_ENGINE", "jit")
+
+
+def use_jit() -> bool:
+    """Whether the compiled engine is selected and numba can be imported
+    (without numba: a warning, then the numpy engine)."""
+    global ENGINE
+    if ENGINE != "jit":
+        return False
+    try:
+        import numba  # noqa: F401
+    except ImportError:
+        import warnings
+        warnings.warn("numba is not installed: dem.cg uses its (slower) numpy engine",
+                      RuntimeWarning, stacklevel=2)
+        ENGINE = "numpy"
+        return False
+    return True
 
 
 def band_sums(kernel, probes, q, Q, prims, *, presorted=False):
@@ -63,9 +92,36 @@ def band_sums(kernel, probes, q, Q, prims, *, presorted=False):
     if Q.ndim == 1:
         Q = Q[:, None]
     P, m = probes.size, Q.shape[1]
-    out = {p: np.zeros((P, m)) for p in prims}
     if q.size == 0 or P == 0:
-        return out
+        return {p: np.zeros((P, m)) for p in prims}
+    if use_jit():
+        res = _jit_sums(kernel, probes, q, Q, prims)
+        if res is not None:
+            return res
+    return _numpy_sums(kernel, probes, q, Q, prims, presorted)
+
+
+def _jit_sums(kernel, probes, q, Q, prims):
+    """The compiled engine (:mod:`dem.cg._jit1d`); None if it declines
+    (non-finite positions, or a moment table too large for the spread of the
+    nodes and probes)."""
+    if not (np.isfinite(q).all() and np.isfinite(probes).all()):
+        return None
+    from . import _jit1d
+    codes = np.array([_jit1d.CODES[p] for p in prims], np.int64)
+    trans = not Q.flags.c_contiguous and Q.T.flags.c_contiguous    # (m, n) rows: no copy
+    Qc = Q.T if trans else np.ascontiguousarray(Q)
+    out = _jit1d.sums(np.ascontiguousarray(probes), np.ascontiguousarray(q), Qc, trans, codes,
+                      float(kernel.w), float(kernel.c), float(kernel.V), float(kernel._erfc_u))
+    if out is None:
+        return None
+    return {p: out[i] for i, p in enumerate(prims)}
+
+
+def _numpy_sums(kernel, probes, q, Q, prims, presorted=False):
+    """The numpy engine: dense exp/erf tiles and BLAS products per node block."""
+    P, m = probes.size, Q.shape[1]
+    out = {p: np.zeros((P, m)) for p in prims}
     if not presorted and not (q.size < 2 or bool(np.all(q[1:] >= q[:-1]))):
         order = np.argsort(q)
         q, Q = q[order], Q[order]

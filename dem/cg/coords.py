@@ -198,7 +198,7 @@ class _Line:
         The kernel coordinate runs linearly from ``qn[ia[c]]`` to ``qn[ib[c]]``.
         Closed form ``(G(x - q_a) - G(x - q_b)) / (q_b - q_a)``: the coefficients
         ``Q_c / (q_b - q_a)`` are gathered on the nodes (many contacts share a
-        grain), so the erf work is one tile per node, not per contact.  Contacts
+        grain), so the kernel sums run over nodes, not contacts.  Contacts
         with ``|q_b - q_a| < tol w`` (nearly tangential branches) use the
         midpoint rule with its second-order correction, ``W(m) + D^2/24 W''(m)``,
         whose error (about ``(D/w)^4 / 60`` relative) is below the round-off of
@@ -218,9 +218,15 @@ class _Line:
         """
         Q = np.asarray(Q, float)
         K, m = self.shape[0], Q.shape[1]
-        out = np.zeros((K, m))
         if Q.shape[0] == 0:
-            return out
+            return np.zeros((K, m))
+        if _sum1d.use_jit():
+            from . import _jit1d
+            used, coef, qm, Qs = _jit1d.scatter_segments(
+                np.ascontiguousarray(qn, dtype=float), np.ascontiguousarray(ia, dtype=np.int64),
+                np.ascontiguousarray(ib, dtype=np.int64), np.ascontiguousarray(Q), tol * kernel.w)
+            return self._segment_band_sums(kernel, qn[used], coef, qm, Qs)
+        out = np.zeros((K, m))
         qa, qb = qn[ia], qn[ib]
         delta = qb - qa
         small = np.abs(delta) < tol * kernel.w
@@ -251,6 +257,22 @@ class _Line:
                             ("val", "d2"))
             out += res["val"][:, :m] + res["d2"][:, m:]
         return out
+
+    def _segment_band_sums(self, kernel, qn, coef, qm, Qs):
+        """Line-integral sums from node coefficients: ``sum_n coef_n G(x - qn_n)``
+        plus the midpoint-rule part ``Qs = [T, T D^2/24]`` at ``qm``."""
+        K, m = self.shape[0], coef.shape[1]
+        out = np.zeros((K, m))
+        if len(qn):
+            out += self.sums(kernel, qn, coef, ("seg",))["seg"]
+        if len(qm):
+            res = self.sums(kernel, qm, Qs, ("val", "d2"))
+            out += res["val"][:, :m] + res["d2"][:, m:]
+        return out
+
+    def _jit_geometry(self):
+        """Parameters of :func:`dem.cg._jit1d.contact_segments` (kind, cx, cy, axis, z0, z1)."""
+        return None
 
 
 @dataclasses.dataclass(frozen=True)
@@ -337,7 +359,8 @@ class Radial(_Line):
     def q(self, X) -> np.ndarray:
         """Cylindrical radius of positions ``X`` (n, 3) (m)."""
         X = np.asarray(X, float)
-        return np.hypot(X[:, 0] - self.centre[0], X[:, 1] - self.centre[1])
+        dx, dy = X[:, 0] - self.centre[0], X[:, 1] - self.centre[1]
+        return np.sqrt(dx * dx + dy * dy)
 
     def select(self, X) -> np.ndarray:
         """Particles counted: between the walls and inside the slab."""
@@ -350,7 +373,7 @@ class Radial(_Line):
         """(cos theta, sin theta) of positions ``X`` (n, 3)."""
         X = np.asarray(X, float)
         dx, dy = X[:, 0] - self.centre[0], X[:, 1] - self.centre[1]
-        r = np.hypot(dx, dy)
+        r = np.sqrt(dx * dx + dy * dy)
         safe = np.where(r > 0, r, 1.0)
         return np.where(r > 0, dx / safe, 1.0), np.where(r > 0, dy / safe, 0.0)
 
@@ -370,6 +393,11 @@ class Radial(_Line):
     def transverse(self, X1, X2):
         """Part ``(s_lo, s_hi)`` of the segments ``X1 + s (X2 - X1)`` inside the slab."""
         return _clip_interval(X1[:, 2], X2[:, 2], *self.z_range)
+
+    def _jit_geometry(self):
+        if self.z_range is None:
+            return None
+        return (0, float(self.centre[0]), float(self.centre[1]), 2) + tuple(self.z_range)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -432,6 +460,9 @@ class Slab(_Line):
     def transverse(self, X1, X2):
         n = len(X1)
         return np.zeros(n), np.ones(n)
+
+    def _jit_geometry(self):
+        return (1, 0.0, 0.0, int(self.axis), -math.inf, math.inf)
 
 
 def _clip_interval(z1, z2, lo, hi):

@@ -104,37 +104,46 @@ def moments(snap: Snapshot, coords, kernel, *, fluctuation="particle", contact_m
         raise ValueError(f"fluctuation must be 'particle' or 'probe', not {fluctuation!r}")
     if contact_method not in ("line", "point", "both", "none"):
         raise ValueError(f"contact_method must be line, point, both or none, not {contact_method!r}")
-    sel = coords.select(snap.x)
-    if include is not None:
-        sel &= np.asarray(include, bool)
-    idx = np.flatnonzero(sel)
-    q = coords.q(snap.x[idx])
-    if q.ndim == 1:                               # 1D systems: sort once for the band sums
-        order = np.argsort(q)
-        idx, q = idx[order], q[order]
-    X = snap.x[idx]
-    cs = coords.frame(X)
-    vloc = coords.rotate(cs, snap.v[idx])
-    m = snap.mass[idx]
-    vol = snap.volume[idx]
     names = ["m", "V", "p0", "p1", "p2"]
-    cols = [m, vol, m * vloc[:, 0], m * vloc[:, 1], m * vloc[:, 2]]
     if coords.cylindrical:
-        rr = q if q.ndim == 1 else q[:, 0]
         names.append("L")
-        cols.append(m * np.divide(vloc[:, 1], rr, out=np.zeros_like(rr), where=rr > 0))
     if fluctuation == "probe":
-        for a, b in _SYM:
-            names.append(f"m2{a}{b}")
-            cols.append(m * vloc[:, a] * vloc[:, b])
-    n_val = len(cols)
+        names += [f"m2{a}{b}" for a, b in _SYM]
+    n_val = len(names)
     if snap.stress is not None:
         names += [f"sa{i}" for i in range(6)]
-        cols += _rotate_sym(cs, snap.stress[idx], coords)
-    Q = np.empty((len(cols), len(q)))            # column-major: contiguous column writes
-    for j, c in enumerate(cols):
-        Q[j] = c
-    Q = Q.T
+    fast = _grain_columns_jit(snap, coords, include, fluctuation == "probe")
+    if fast is not None:
+        idx, q, vloc, Qc = fast
+        m, vol = Qc[0], Qc[1]
+        Q = Qc.T
+    else:
+        sel = coords.select(snap.x)
+        if include is not None:
+            sel &= np.asarray(include, bool)
+        idx = np.flatnonzero(sel)
+        q = coords.q(snap.x[idx])
+        if q.ndim == 1:                           # 1D systems: sort once for the band sums
+            order = np.argsort(q)
+            idx, q = idx[order], q[order]
+        X = snap.x[idx]
+        cs = coords.frame(X)
+        vloc = coords.rotate(cs, snap.v[idx])
+        m = snap.mass[idx]
+        vol = snap.volume[idx]
+        cols = [m, vol, m * vloc[:, 0], m * vloc[:, 1], m * vloc[:, 2]]
+        if coords.cylindrical:
+            rr = q if q.ndim == 1 else q[:, 0]
+            cols.append(m * np.divide(vloc[:, 1], rr, out=np.zeros_like(rr), where=rr > 0))
+        if fluctuation == "probe":
+            for a, b in _SYM:
+                cols.append(m * vloc[:, a] * vloc[:, b])
+        if snap.stress is not None:
+            cols += _rotate_sym(cs, snap.stress[idx], coords)
+        Q = np.empty((len(cols), len(q)))        # column-major: contiguous column writes
+        for j, c in enumerate(cols):
+            Q[j] = c
+        Q = Q.T
     res = coords.sums(kernel, q, Q, ("val", "der"))
     val = res["val"]
     der = res["der"] if res["der"].ndim == 3 else res["der"][None]
@@ -144,7 +153,7 @@ def moments(snap: Snapshot, coords, kernel, *, fluctuation="particle", contact_m
     names = tuple(names[:n_val])
     if fluctuation == "particle":
         sums["kin"] = _fluctuation_sums(coords, kernel, q, vloc, m, sums["val"], names)
-    info = {"n_particles": float(sel.sum()), "mass": float(m.sum()), "volume": float(vol.sum()),
+    info = {"n_particles": float(len(idx)), "mass": float(m.sum()), "volume": float(vol.sum()),
             "diameter_sum": float((2.0 * snap.radius[idx]).sum())}
     info["mass_in_domain"] = float(coords.kernel_mass(kernel, q, m)) if check_mass else float("nan")
     if snap.contacts is not None and len(snap.contacts) and contact_method != "none":
@@ -154,6 +163,28 @@ def moments(snap: Snapshot, coords, kernel, *, fluctuation="particle", contact_m
             sums["s733"] = contact_point_sums(snap.contacts, coords, kernel)
         info["n_contacts"] = float(len(snap.contacts))
     return Moments(sums, names, info)
+
+
+def _grain_columns_jit(snap, coords, include, probe):
+    """Selection, local-frame velocities and weight columns of the 1D systems,
+    compiled (:func:`dem.cg._jit1d.grain_columns`); None where it does not apply."""
+    from . import _sum1d
+    geom = getattr(coords, "_jit_geometry", lambda: None)()
+    if geom is None or not _sum1d.use_jit():
+        return None
+    from . import _jit1d
+    kind, cx, cy, axis, z0, z1 = geom
+    lo, hi = coords.domain()
+    n = snap.n
+    inc = np.ones(n, bool) if include is None else \
+        np.ascontiguousarray(np.broadcast_to(np.asarray(include, bool), (n,)))
+    has_stress = snap.stress is not None
+    stress = np.ascontiguousarray(snap.stress, dtype=float) if has_stress else np.zeros((1, 6))
+    c64 = np.ascontiguousarray
+    return _jit1d.grain_columns(c64(snap.x, dtype=float), c64(snap.v, dtype=float),
+                                c64(snap.mass, dtype=float), c64(snap.volume, dtype=float), stress,
+                                has_stress, inc, int(kind), float(cx), float(cy), int(axis),
+                                float(z0), float(z1), float(lo), float(hi), bool(probe))
 
 
 def _rotate_sym(cs, S6, coords):
@@ -179,12 +210,25 @@ def _fluctuation_sums(coords, kernel, q, vloc, m, val, names):
     with np.errstate(invalid="ignore", divide="ignore"):
         mean = np.column_stack([val[:, names.index(f"p{a}")] / mass for a in range(3)]
                                + ([val[:, names.index("L")] / mass] if "L" in names else []))
+    from . import _sum1d
+    if q.ndim == 1 and hasattr(coords, "centres") and _sum1d.use_jit():
+        finite = np.isfinite(mean)
+        ok = finite[:, 0]
+        if (finite == ok[:, None]).all():              # one interpolation table for all
+            from . import _jit1d
+            Q2 = _jit1d.fluctuation_weights(
+                np.ascontiguousarray(q), np.ascontiguousarray(vloc), np.ascontiguousarray(m),
+                np.ascontiguousarray(coords.centres[ok]), np.ascontiguousarray(mean[ok]),
+                "L" in names)
+            return coords.sums(kernel, q, Q2, ("val",))["val"]
     at = coords.interpolate(mean, q)
     u = vloc - at[:, :3]
     if "L" in names:
         rr = q if q.ndim == 1 else q[:, 0]
         u[:, 1] = vloc[:, 1] - at[:, 3] * rr       # about omega(r_p) r_p: rigid rotation -> 0
-    Q2 = np.column_stack([m * u[:, a] * u[:, b] for a, b in _SYM])
+    Q2 = np.empty((len(m), 6))
+    for j, (a, b) in enumerate(_SYM):
+        np.multiply(m * u[:, a], u[:, b], out=Q2[:, j])
     return coords.sums(kernel, q, Q2, ("val",))["val"]
 
 
@@ -232,6 +276,10 @@ def contact_line_sums(cont, coords, kernel, n_sub=1):
     K = int(n_sub)
     if K < 1:
         raise ValueError("n_sub must be >= 1")
+    if K == 1:
+        fused = _fused_line_sums(cont, coords, kernel)
+        if fused is not None:
+            return fused
     X1, X2, f = cont.x1, cont.x2, cont.f
     q1, q2 = coords.q(X1), coords.q(X2)
     s_lo, s_hi = coords.transverse(X1, X2)
@@ -286,6 +334,38 @@ def contact_line_sums(cont, coords, kernel, n_sub=1):
     fr *= weight[:, None]
     T = (fr[:, :, None] * br[:, None, :]).reshape(-1, 9)      # -f (x) b = f (x) e
     return coords.segment_sums(kernel, qn, ia, ib, T)
+
+
+def _fused_line_sums(cont, coords, kernel, tol=4e-3):
+    """:func:`contact_line_sums` with one segment per branch for the 1D systems,
+    compiled (:func:`dem.cg._jit1d.contact_segments`); None where it does not apply."""
+    from . import _sum1d
+    geom = getattr(coords, "_jit_geometry", lambda: None)()
+    if geom is None or not _sum1d.use_jit():
+        return None
+    n = len(cont)
+    if n == 0:
+        return np.zeros(coords.shape + (9,))
+    if cont.id1 is not None:
+        if cont.id2 is None:
+            return None
+        id_lo = min(int(cont.id1.min()), int(cont.id2.min()))
+        id_hi = max(int(cont.id1.max()), int(cont.id2.max()))
+        if id_hi - id_lo >= 16 * n + 1024:            # sparse ids: the general path
+            return None
+        id1, id2, n_ids = cont.id1, cont.id2, id_hi - id_lo + 1
+    else:
+        id1 = id2 = np.zeros(n, np.int64)
+        id_lo, n_ids = 0, 0
+    from . import _jit1d
+    kind, cx, cy, axis, z0, z1 = geom
+    lo, hi = coords.domain()
+    c64 = np.ascontiguousarray
+    qn, coef, qm, Qs = _jit1d.contact_segments(
+        c64(cont.x1), c64(cont.x2), c64(cont.f), c64(cont.wall), c64(id1, dtype=np.int64),
+        c64(id2, dtype=np.int64), id_lo, n_ids, int(kind), float(cx), float(cy), int(axis),
+        float(z0), float(z1), float(lo), float(hi), tol * kernel.w)
+    return coords._segment_band_sums(kernel, qn, coef, qm, Qs)
 
 
 def contact_point_sums(cont, coords, kernel):
