@@ -7,6 +7,7 @@ surface), an r-z grid profile, and XDMF fields for ParaView.
 """
 from __future__ import annotations
 
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -59,6 +60,7 @@ class AxisymmetricSolver:
                          depth=geo.depth, rho_s=scene.material.rho_s,
                          gravity=scene.loading.gravity, phi=scene.material.phi)
         self.problems = {}
+        self._warned = False
 
     def problem(self, U: float) -> SwirlProblem:
         """The compiled problem for wall speed U (one per U: walls are Dirichlet data)."""
@@ -76,7 +78,11 @@ class AxisymmetricSolver:
         """Solve at wall speed U; returns {"mid": Profile, "surface": Profile,
         "rz": Profile, "problem": SwirlProblem}."""
         if self.scene.model.params.get("fluidity_bc", "zero") == "zero" and self.scene.model.name == "cooperative":
-            note = "fluidity_bc 'zero' replaced by 'zero_flux' (the r-z solver's wall condition)"
+            note = ("[model] fluidity_bc 'zero' replaced by 'zero_flux' (g = 0 on a wall makes the "
+                    "viscosity p/g infinite; the r-z solver uses Henann-Kamrin's zero-flux walls)")
+            if not self._warned:
+                warnings.warn(note, UserWarning, stacklevel=2)
+                self._warned = True
         else:
             note = None
         prob = self.problem(U)
