@@ -58,7 +58,9 @@ def plateau(t, y, block: float, rtol: float = 0.05, min_blocks: int = 4) -> Plat
     nb = int(idx.max()) + 1
     counts = np.bincount(idx, minlength=nb)
     sums = np.bincount(idx, weights=y, minlength=nb)
-    full = counts > 0
+    # blocks with under half the typical number of samples (the tail of the
+    # record) are too noisy to judge the plateau by
+    full = counts >= 0.5 * np.median(counts[counts > 0])
     starts = np.arange(nb)[full] * block + t[0]
     means = sums[full] / counts[full]
     if means.size < min_blocks:

@@ -64,3 +64,15 @@ def test_no_plateau_while_growing():
     t = np.linspace(0.0, 1.0, 1001)
     p = steady.plateau(t, t, block=0.05, rtol=0.02)
     assert p.t_steady is None
+
+
+def test_plateau_ignores_a_short_tail_block():
+    """A record whose last block holds a single noisy sample still has its plateau."""
+    from dem import steady
+    rng = np.random.default_rng(1)
+    t = np.linspace(0, 0.6, 1002)
+    y = -3.6e-4 * (1 - np.exp(-t / 0.01)) + 5e-5 * rng.standard_normal(t.size)
+    y[-1] = -1e-3
+    res = steady.plateau(t, y, block=0.6 / 20 * (1 + 1e-7))
+    assert res.t_steady is not None and res.t_steady < 0.1
+    assert abs(res.mean / -3.6e-4 - 1) < 0.05

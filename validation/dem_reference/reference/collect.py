@@ -42,8 +42,14 @@ def main(argv):
         shutil.copyfileobj(src, out)
     snaps = sorted((run / "snap").glob("snap.*.dump.gz"), key=step_of)
     conts = {step_of(p): p for p in (run / "contacts").glob("contacts.*.dump.gz")}
-    st = man.get("steady_state") or {}
-    t0 = st.get("t_steady") or 0.0
+    from dem.run import steady_state
+    st = steady_state(run)                    # recomputed: the torque plateau
+    if st.get("t_steady") is None:
+        raise SystemExit(f"{run}: no torque plateau found; run longer")
+    t0 = st["t_steady"]
+    man["steady_state"] = st
+    man["steady_state_note"] = "recomputed by collect.py (dem.steady ignores a short tail block)"
+    (dest / "manifest.json").write_text(json.dumps(man, indent=1))
     dt = man["config"]["dt"]
     start = man["schedule"]["shear_start_step"]
     steady = [p for p in snaps if (step_of(p) - start) * dt >= t0 and step_of(p) in conts]
