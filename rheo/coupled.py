@@ -110,7 +110,89 @@ def _barker_gray_mu(I, p):
     return ufl.conditional(ufl.lt(I, I_N), low, law.mu_jop(I, mu_s, dmu, I0))
 
 
-class SwirlProblem:
+def smooth_floor(p, p_min):
+    r"""Smooth positive floor of a pressure: :math:`(p + \sqrt{p^2 + p_{min}^2})/2`.
+
+    Equal to p up to :math:`p_{min}^2/(4p)` where :math:`p \gg p_{min}`, and
+    to :math:`p_{min}/2` at p = 0; used inside :math:`\eta = p/g`, :math:`\mu`
+    and :math:`g_{loc}` so that they stay positive where the pressure vanishes
+    (free surface) or, as an unknown, dips below zero during Newton."""
+    return 0.5 * (p + ufl.sqrt(p * p + p_min * p_min))
+
+
+class NewtonDriver:
+    """Newton solves, pseudo-time continuation in the log-fluidity and the
+    final checks, shared by the coupled problems (:class:`SwirlProblem`,
+    :class:`rheo.meridional.MeridionalProblem`, :class:`rheo.planar.PlanarProblem`).
+
+    Needs: ``problem`` (NonlinearProblem), ``snes``, ``w``, ``_w_old``,
+    ``_F_form``, ``bcs``, ``c["inv_dtau"]``, ``history``, ``model``, ``W``.
+    """
+
+    def _newton(self, label):
+        self.snes.setConvergenceHistory(reset=True)
+        self.problem.solve()
+        reason = self.snes.getConvergedReason()
+        hist = [float(h) for h in self.snes.getConvergenceHistory()[0]]
+        self.history.append((label, hist))
+        return reason > 0, hist
+
+    def _pseudo_time(self, inv_dtau0, max_steps, verbose):
+        """Pseudo-time steps in the fluidity with switched evolution relaxation."""
+        inv_dtau, first, last = inv_dtau0, None, None
+        for step in range(max_steps):
+            self._w_old.x.array[:] = self.w.x.array
+            self.c["inv_dtau"].value = inv_dtau
+            ok, hist = self._newton(f"pseudo-time {step}: 1/dtau = {inv_dtau:.2e}")
+            if not ok:
+                self.w.x.array[:] = self._w_old.x.array
+                inv_dtau *= 10.0
+                continue
+            res = self._steady_residual()
+            if verbose:
+                print(f"  pseudo-time {step}: 1/dtau = {inv_dtau:.2e}, {len(hist) - 1} Newton its, "
+                      f"steady residual {res:.3e}")
+            first = res if first is None else first
+            if last is not None:
+                inv_dtau *= min(max(res / last, 0.05), 2.0)
+            last = res
+            # steady: the time step no longer matters, or nothing changes any more
+            if inv_dtau < 1e-6 or res < 1e-8 * first or len(hist) == 1:
+                break
+        self.c["inv_dtau"].value = 0.0
+
+    def _steady_residual(self) -> float:
+        saved = float(self.c["inv_dtau"].value)
+        self.c["inv_dtau"].value = 0.0
+        b = fem.petsc.assemble_vector(self._F_form)
+        b.ghostUpdate(addv=PETSc.InsertMode.ADD, mode=PETSc.ScatterMode.REVERSE)
+        fem.petsc.set_bc(b, self.bcs, self.w.x.petsc_vec, -1.0)
+        self.c["inv_dtau"].value = saved
+        return b.norm()
+
+    def _globalise(self, what, inv_dtau0, max_steps, verbose):
+        """Rounds of pseudo-time, each ended by a steady Newton solve, from the
+        current state; raises SolverError with the residual history."""
+        for attempt in range(3):
+            self._pseudo_time(inv_dtau0, max_steps, verbose)
+            ok, hist = self._newton(f"steady Newton after pseudo-time round {attempt}")
+            if verbose:
+                print(f"  steady Newton: {len(hist) - 1} its, |F| {hist[0]:.3e} -> {hist[-1]:.3e}")
+            if ok:
+                return self._checked(hist)
+            inv_dtau0 = max(inv_dtau0 / 10, 1.0)
+        raise SolverError(f"{what} ({self.model}) did not converge after 3 rounds "
+                          f"of pseudo-time continuation (SNES reason {self.snes.getConvergedReason()})",
+                          hist)
+
+    def _checked(self, hist):
+        finite = self.W.mesh.comm.allreduce(bool(np.all(np.isfinite(self.w.x.array))), op=MPI.LAND)
+        if not finite:
+            raise SolverError(f"coupled solve ({self.model}): non-finite solution", hist)
+        return self.w
+
+
+class SwirlProblem(NewtonDriver):
     """Compiled coupled problem on a :class:`meshes.tagged.TaggedMesh` of the
     r-z half-section (x = r, y = z).
 
@@ -127,6 +209,10 @@ class SwirlProblem:
     eps : regularisation (dimensionless); default 1e-8 for the nonlocal model
         (results change by ~eps relative) and 1e-4 for the local law
     regularisation : for ``model = "local"``, one of :data:`REGULARISATIONS`
+    p_floor : optional pressure (Pa): p -> :func:`smooth_floor` (p, p_floor) in
+        eta, mu and g_loc (default None: the lithostatic p itself); the full
+        r-z solver (:mod:`rheo.meridional`) starts from this problem with its
+        own floor
     sources : optional (f_u, f_g), callables (r, z) -> UFL expressions added to
         the right-hand sides of the strong momentum (N/m^3) and fluidity
         (1/(s m^2), for -lap g + (g - g_loc)/xi^2) equations: manufactured
@@ -135,7 +221,8 @@ class SwirlProblem:
 
     def __init__(self, tagged, model: str, params: dict, *, d: float, load: Load, walls: Walls,
                  U_ref: float, degree: int = 2, eps: float | None = None,
-                 regularisation: str = "bercovier_engelman", sources=None):
+                 regularisation: str = "bercovier_engelman", sources=None,
+                 p_floor: float | None = None):
         if model not in ("cooperative", "local"):
             raise ValueError(f"model = {model!r}: the coupled solver takes cooperative or local")
         if degree < 2:
@@ -172,7 +259,8 @@ class SwirlProblem:
         x = ufl.SpatialCoordinate(msh)
         r, z = x[0], x[1]
         H = load.depth
-        p = load(z)
+        p = load(z) if p_floor is None else smooth_floor(load(z), p_floor)
+        self.p_floor = p_floor
         dx = ufl.Measure("dx", domain=msh, metadata={"quadrature_degree": 2 * degree + 2})
         if nonlocal_:
             u_hat, ell = ufl.split(self.w)
@@ -299,7 +387,7 @@ class SwirlProblem:
         the local rheology everywhere."""
         params = {k: v for k, v in self.params.items() if k in ("mu_s", "b", "dmu", "I0", "mu_I")}
         loc = SwirlProblem(self.tagged, "local", params, d=self.d, load=self.load, walls=self.walls,
-                           U_ref=self.U_ref, degree=self.degree, eps=eps)
+                           U_ref=self.U_ref, degree=self.degree, eps=eps, p_floor=self.p_floor)
         loc.solve()
         Vu = self.Vu
         g0 = fem.Function(Vu)
@@ -322,47 +410,6 @@ class SwirlProblem:
         self.w.x.scatter_forward()
 
     # ------------------------------------------------------------------ solve
-    def _newton(self, label):
-        self.snes.setConvergenceHistory(reset=True)
-        self.problem.solve()
-        reason = self.snes.getConvergedReason()
-        hist = [float(h) for h in self.snes.getConvergenceHistory()[0]]
-        self.history.append((label, hist))
-        return reason > 0, hist
-
-    def _pseudo_time(self, inv_dtau0, max_steps, verbose):
-        """Pseudo-time steps in the fluidity with switched evolution relaxation."""
-        inv_dtau, first, last = inv_dtau0, None, None
-        for step in range(max_steps):
-            self._w_old.x.array[:] = self.w.x.array
-            self.c["inv_dtau"].value = inv_dtau
-            ok, hist = self._newton(f"pseudo-time {step}: 1/dtau = {inv_dtau:.2e}")
-            if not ok:
-                self.w.x.array[:] = self._w_old.x.array
-                inv_dtau *= 10.0
-                continue
-            res = self._steady_residual()
-            if verbose:
-                print(f"  pseudo-time {step}: 1/dtau = {inv_dtau:.2e}, {len(hist) - 1} Newton its, "
-                      f"steady residual {res:.3e}")
-            first = res if first is None else first
-            if last is not None:
-                inv_dtau *= min(max(res / last, 0.05), 2.0)
-            last = res
-            # steady: the time step no longer matters, or nothing changes any more
-            if inv_dtau < 1e-6 or res < 1e-8 * first or len(hist) == 1:
-                break
-        self.c["inv_dtau"].value = 0.0
-
-    def _steady_residual(self) -> float:
-        saved = float(self.c["inv_dtau"].value)
-        self.c["inv_dtau"].value = 0.0
-        b = fem.petsc.assemble_vector(self._F_form)
-        b.ghostUpdate(addv=PETSc.InsertMode.ADD, mode=PETSc.ScatterMode.REVERSE)
-        fem.petsc.set_bc(b, self.bcs, self.w.x.petsc_vec, -1.0)
-        self.c["inv_dtau"].value = saved
-        return b.norm()
-
     def solve(self, eps: float | None = None, inv_dtau0: float = 100.0, max_steps: int = 100,
               verbose: bool = False):
         """Steady solve.  The nonlocal model tries Newton (25 iterations) from
@@ -396,17 +443,7 @@ class SwirlProblem:
                 if ok:
                     return self._checked(hist)
             self.w.x.array[:] = start            # globalise: pseudo-time from the start
-            for attempt in range(3):                # rounds of pseudo-time, each ended by Newton
-                self._pseudo_time(inv_dtau0, max_steps, verbose)
-                ok, hist = self._newton(f"steady Newton after pseudo-time round {attempt}")
-                if verbose:
-                    print(f"  steady Newton: {len(hist) - 1} its, |F| {hist[0]:.3e} -> {hist[-1]:.3e}")
-                if ok:
-                    return self._checked(hist)
-                inv_dtau0 = max(inv_dtau0 / 10, 1.0)
-            raise SolverError(f"coupled swirl solve ({self.model}) did not converge after 3 rounds "
-                              f"of pseudo-time continuation (SNES reason {self.snes.getConvergedReason()})",
-                              hist)
+            return self._globalise("coupled swirl solve", inv_dtau0, max_steps, verbose)
         if from_rest:
             self.newtonian_start()
         # viscoplastic local law: continuation in the regularisation, largest first
@@ -426,12 +463,6 @@ class SwirlProblem:
             raise SolverError(f"coupled swirl solve ({self.model}) did not converge: SNES reason "
                               f"{self.snes.getConvergedReason()}", hist)
         return self._checked(hist)
-
-    def _checked(self, hist):
-        finite = self.W.mesh.comm.allreduce(bool(np.all(np.isfinite(self.w.x.array))), op=MPI.LAND)
-        if not finite:
-            raise SolverError(f"coupled swirl solve ({self.model}): non-finite solution", hist)
-        return self.w
 
     # ------------------------------------------------------------------ output
     def fields(self) -> dict:
