@@ -1,4 +1,4 @@
-"""Command line: ``rheo solve``, ``rheo demo``, ``rheo dem ...``.
+"""Command line: ``rheo solve``, ``rheo demo``, ``rheo dem ...``, ``rheo cg ...``, ``rheo validate ...``.
 
 Every command writes CSV profiles (SI units in the header, scene, command
 and versions recorded) and PNG figures of them.
@@ -172,7 +172,9 @@ def build_parser() -> argparse.ArgumentParser:
 
     # sub-tools with their own parsers: everything after the word is theirs
     for name, text in (("dem", "DEM (LIGGGHTS) runs of a scene: rheo dem run SCENE.toml ..."),
-                       ("cg", "coarse-grain DEM dumps into profiles: rheo cg DUMP_GLOB ...")):
+                       ("cg", "coarse-grain DEM dumps into profiles: rheo cg DUMP_GLOB ..."),
+                       ("validate", "fit the models to coarse-grained DEM and report FE vs DEM: "
+                                    "rheo validate CG_PROFILE ...")):
         t = sub.add_parser(name, help=text, add_help=False)
         t.add_argument("rest", nargs=argparse.REMAINDER)
         t.set_defaults(func=_delegate(name))
@@ -184,6 +186,9 @@ def _delegate(name):
         if name == "dem":
             from dem.cli import cli_dem
             return cli_dem(args.rest)
+        if name == "validate":
+            from validation.cli import cli_validate
+            return cli_validate(args.rest)
         from dem.cg.cli import cli_cg
         return cli_cg(args.rest)
     return run

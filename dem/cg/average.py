@@ -22,11 +22,12 @@ from .fields import Moments, derive, moments
 from .kernels import Gaussian
 
 
-def batch_se(batches, coords, **derive_kw):
-    """Standard errors of every field from a list of per-batch Moments."""
+def batch_se(batches, coords, per=None, **derive_kw):
+    """Standard errors of every field from a list of per-batch Moments (or
+    their derived fields ``per``)."""
     if len(batches) < 2:
         return None
-    per = [derive(b, coords, **derive_kw)[0] for b in batches]
+    per = per or [derive(b, coords, **derive_kw)[0] for b in batches]
     out = {}
     for name in per[0]:
         arr = np.stack([p[name] for p in per])
@@ -51,7 +52,7 @@ def _as_snapshots(data):
 
 def coarse_grain(data, coords, w, *, cutoff=3.0, shape="sphere", normalisation="exact",
                  d=None, rho_s=None, fluctuation="particle", contact_method="line", n_sub=1,
-                 n_batches=10, include=None, diagnose=True, meta=None):
+                 n_batches=10, include=None, diagnose=True, meta=None, batches_out=None):
     """Coarse-grain one snapshot or a time series into a :class:`rheo.profile.Profile`.
 
     Parameters
@@ -80,6 +81,9 @@ def coarse_grain(data, coords, w, *, cutoff=3.0, shape="sphere", normalisation="
         Add mass and torque balance to the metadata.
     meta : dict, optional
         Extra metadata.
+    batches_out : list, optional
+        If given, the per-batch field dicts are appended to it (for
+        bootstrap intervals over the snapshots downstream).
 
     Returns
     -------
@@ -109,7 +113,10 @@ def coarse_grain(data, coords, w, *, cutoff=3.0, shape="sphere", normalisation="
         dkw["rho_s"] = mean.info["mass"] / mean.info["volume"]
     fields, units = derive(mean, coords, **dkw)
     batches = [Moments.mean(b) for b in split_batches(moms, n_batches)]
-    se = batch_se(batches, coords, **dkw)
+    per = [derive(b, coords, **dkw)[0] for b in batches] if len(batches) > 1 else None
+    se = batch_se(batches, coords, per, **dkw)
+    if batches_out is not None and per is not None:
+        batches_out.extend(per)
     out = dict(fields)
     for name, arr in fields.items():
         out[f"{name}_se"] = se[name] if se is not None else np.full(arr.shape, np.nan)

@@ -6,7 +6,13 @@ Copies, from runs/reference/NAME/ into validation/dem_reference/reference/NAME/:
 the scene, the generated inputs, the manifest, the thermo history
 (torque and lid force), the LIGGGHTS log (gzipped), KEEP evenly spaced
 gzipped snapshots with their contact dumps, and the coarse-grained radial
-profile over the steady window (after the torque plateau) with its figure.
+profile over the steady window (after the torque plateau) with its figure,
+and the same fields per batch of consecutive snapshots (``cg_batches.csv``,
+grid columns batch and r), from which validation bootstraps over snapshots.
+
+    .venv/bin/python validation/dem_reference/reference/collect.py NAME --profile-only
+
+recomputes only the two profiles (the run directory must still exist).
 """
 from __future__ import annotations
 
@@ -16,9 +22,12 @@ import shutil
 import sys
 from pathlib import Path
 
+import numpy as np
+
 from dem.cg import Radial, coarse_grain
 from dem.cg.cli import load_snapshots
 from rheo import scene as scenes
+from rheo.profile import Profile
 
 HERE = Path(__file__).parent
 KEEP = 4
@@ -29,6 +38,8 @@ def step_of(path: Path) -> int:
 
 
 def main(argv):
+    profile_only = "--profile-only" in argv
+    argv = [a for a in argv if a != "--profile-only"]
     name = argv[0]
     runs = Path(argv[1]) if len(argv) > 1 else HERE.parents[2] / "runs" / "reference"
     run, dest = runs / name, HERE / name
@@ -36,10 +47,11 @@ def main(argv):
     if man.get("state") != "finished":
         raise SystemExit(f"{run}: state {man.get('state')!r}, not finished; resume it with run_all.sh")
     dest.mkdir(parents=True, exist_ok=True)
-    for f in ("scene.toml", "manifest.json", "history.csv", "plate.stl", *[p.name for p in run.glob("in*.dem")]):
+    for f in () if profile_only else ("scene.toml", "manifest.json", "history.csv", "plate.stl", *[p.name for p in run.glob("in*.dem")]):
         shutil.copy2(run / f, dest / f)
-    with open(run / "log.liggghts", "rb") as src, gzip.open(dest / "log.liggghts.gz", "wb") as out:
-        shutil.copyfileobj(src, out)
+    if not profile_only:
+        with open(run / "log.liggghts", "rb") as src, gzip.open(dest / "log.liggghts.gz", "wb") as out:
+            shutil.copyfileobj(src, out)
     snaps = sorted((run / "snap").glob("snap.*.dump.gz"), key=step_of)
     conts = {step_of(p): p for p in (run / "contacts").glob("contacts.*.dump.gz")}
     from dem.run import steady_state
@@ -49,23 +61,33 @@ def main(argv):
     t0 = st["t_steady"]
     man["steady_state"] = st
     man["steady_state_note"] = "recomputed by collect.py (dem.steady ignores a short tail block)"
-    (dest / "manifest.json").write_text(json.dumps(man, indent=1))
+    if not profile_only:
+        (dest / "manifest.json").write_text(json.dumps(man, indent=1))
     dt = man["config"]["dt"]
     start = man["schedule"]["shear_start_step"]
     steady = [p for p in snaps if (step_of(p) - start) * dt >= t0 and step_of(p) in conts]
     pick = steady[:: max(1, len(steady) // KEEP)][:KEEP]
     for sub in ("snap", "contacts"):
         (dest / sub).mkdir(exist_ok=True)
-    for p in pick:
+    for p in () if profile_only else pick:
         shutil.copy2(p, dest / "snap" / p.name)
         shutil.copy2(conts[step_of(p)], dest / "contacts" / conts[step_of(p)].name)
     sc = scenes.load(run / "scene.toml")
     data = load_snapshots([str(p) for p in steady], [str(conts[step_of(p)]) for p in steady])
     geo, d = sc.geometry, sc.material.d
+    U = sc.loading.U[0] if sc.loading.U else None
+    context = {"run": name, "steady_from_s": t0, "snapshots": len(steady), "U": U,
+               "r_in": geo.r_in, "r_out": geo.r_out, "p_load": sc.loading.p, "scene": sc.name}
+    batches = []
     prof = coarse_grain(data, Radial.between(geo.r_in, geo.r_out, 40), w=d, d=d,
-                        rho_s=sc.material.rho_s, n_batches=10,
-                        meta={"run": name, "steady_from_s": t0, "snapshots": len(steady)})
+                        rho_s=sc.material.rho_s, n_batches=10, meta=context, batches_out=batches)
     prof.to_csv(dest / "cg_profile.csv")
+    r = prof.r
+    flat = {k: np.concatenate([b[k] for b in batches]) for k in batches[0]}
+    Profile({"batch": np.repeat(np.arange(len(batches)), r.size), "r": np.tile(r, len(batches))},
+            flat, units={k: prof.units[k] for k in flat},
+            meta={**context, "what": "fields per batch of consecutive steady snapshots",
+                  "n_batches": len(batches)}).to_csv(dest / "cg_batches.csv")
     prof.plot(dest / "cg_profile.png", fields=["phi", "v", "gammadot", "T", "p", "tau", "mu", "g"])
     print(f"{dest}: {len(pick)} snapshots kept, profile over {len(steady)} steady snapshots")
 

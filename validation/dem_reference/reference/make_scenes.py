@@ -8,13 +8,17 @@ stress follows the torque balance within 5 % without base friction), d =
 e = 0.9 (damping derived from e), friction 0.1, frictionless base and lid,
 2000 Pa on the lid, dt derived (<= 20 % of t_c).  U = 17, 54, 170 mm/s.
 Shear 0.6 s: a torque plateau within ~0.05 s, then >= 0.5 s of averaging.
+
+A second, smaller data set (issue 6: the pipeline must be general) comes
+from the same driver and cell at another speed, U = 100 mm/s, sheared for
+0.3 s only: ``second_U100.toml``.
 """
 from pathlib import Path
 
 D = 0.44e-3
-TEMPLATE = """# reference DEM run: reduced annular cell, U = {U} m/s
+TEMPLATE = """# {kind} DEM run: reduced annular cell, U = {U} m/s
 [scene]
-name = "reference_U{tag}"
+name = "{kind}_U{tag}"
 
 [geometry]
 r_in = 6.22e-3
@@ -42,7 +46,7 @@ restitution = 0.9
 friction = 0.1
 base_friction = 0.0
 polydispersity = 0.1
-duration = 0.6
+duration = {duration}
 load_time = 0.06
 snapshot_interval = 0.01
 contact_interval = 0.01
@@ -51,9 +55,13 @@ np = 2
 """
 
 SPEEDS = {"054": 0.054, "170": 0.170, "017": 0.017}
+SECOND = {"100": 0.100}          # second, smaller data set
 
 if __name__ == "__main__":
     here = Path(__file__).parent
-    for tag, U in SPEEDS.items():
-        text = TEMPLATE.format(U=U, tag=tag, r_out=6.22e-3 + 15 * D, depth=6 * D)
-        (here / f"reference_U{tag}.toml").write_text(text)
+    runs = [("reference", SPEEDS, 0.6), ("second", SECOND, 0.3)]
+    for kind, speeds, duration in runs:
+        for tag, U in speeds.items():
+            text = TEMPLATE.format(kind=kind, U=U, tag=tag, r_out=6.22e-3 + 15 * D, depth=6 * D,
+                                   duration=duration)
+            (here / f"{kind}_U{tag}.toml").write_text(text)

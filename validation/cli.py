@@ -1,0 +1,71 @@
+"""``rheo validate CG_PROFILES... [--models ...] [--out DIR]``: fit the
+continuum models to coarse-grained DEM profiles and write the FE-versus-DEM
+report (see :mod:`validation.report`)."""
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+
+from .data import DataError
+from .fitting import FitError
+from .validate import MODELS
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(
+        prog="rheo validate",
+        description="Fit local mu(I), Bocquet, gradient-expansion and cooperative models to "
+                    "coarse-grained DEM profiles (one per wall speed) and report FE vs DEM.")
+    p.add_argument("profiles", nargs="+", metavar="CG_PROFILE",
+                   help="cg_profile.csv files (or directories holding one); wall speed and radii "
+                        "from the profile metadata or a scene.toml beside it")
+    p.add_argument("--models", nargs="+", choices=MODELS, default=list(MODELS))
+    p.add_argument("--out", default="results/validate", help="output directory")
+    p.add_argument("--region", default="auto",
+                   help="fitted region: 'auto' (where r^2 tau is constant) or 'a:b' in grain "
+                        "diameters from the inner wall")
+    p.add_argument("--objective", choices=("linear", "log"), default="linear",
+                   help="residual scale of the profile fits (default linear, as the seed)")
+    p.add_argument("--bootstrap", type=int, default=50, metavar="N",
+                   help="bootstrap replicates over batches of DEM snapshots (0: none)")
+    p.add_argument("--mu-s", type=float, default=None, dest="mu_s",
+                   help="yield stress ratio (default: from the divergence of xi in the data)")
+    p.add_argument("--fluidity-bc", choices=("zero", "zero_flux"), default="zero", dest="fluidity_bc",
+                   help="fluidity at the walls (default zero, the seed's)")
+    p.add_argument("--no-joint", action="store_true", help="skip the joint fit across speeds")
+    p.add_argument("--U", type=float, nargs="+", default=None,
+                   help="wall speed of each profile (m/s), overriding their metadata")
+    return p
+
+
+def cli_validate(argv=None) -> int:
+    args = _parser().parse_args(argv)
+    from . import data as vdata, report
+    from .validate import validate
+    if args.U is not None and len(args.U) != len(args.profiles):
+        print(f"rheo validate: error: --U has {len(args.U)} values for {len(args.profiles)} profiles",
+              file=sys.stderr)
+        return 2
+    if args.bootstrap < 0:
+        print(f"rheo validate: error: --bootstrap {args.bootstrap}: allowed >= 0", file=sys.stderr)
+        return 2
+    t0 = time.perf_counter()
+    try:
+        datasets = [vdata.load(p, U=None if args.U is None else args.U[i]) for i, p in enumerate(args.profiles)]
+        names = [d.name for d in datasets]
+        if len(set(names)) != len(names):
+            raise DataError(f"data set names repeat ({', '.join(names)}); give distinct profiles")
+        val = validate(datasets, args.models, region=args.region, objective=args.objective,
+                       n_boot=args.bootstrap, joint=not args.no_joint, mu_s=args.mu_s,
+                       fluidity_bc=args.fluidity_bc, log=lambda s: print(s, flush=True))
+        out = report.write(val, args.out)
+    except (DataError, FitError, ValueError) as err:
+        print(f"rheo validate: error: {err}", file=sys.stderr)
+        return 2
+    print(f"report written to {out}/report.md ({time.perf_counter() - t0:.1f} s)")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(cli_validate())

@@ -1,0 +1,189 @@
+"""Coarse-grained DEM profiles as fitting data: load, check, and choose the
+fitted region.
+
+A data set is a ``cg_profile.csv`` written by ``rheo cg`` or by the reference
+collector, plus its context: the inner-wall speed U, the wall radii, the
+grain diameter and density.  The context comes from the profile's metadata
+or, failing that, from a ``scene.toml`` next to it.  Optional per-batch
+profiles (``cg_batches.csv``) allow bootstrap intervals over the snapshots.
+
+Every check names the file, the column or key, what was found and what is
+allowed, so a mismatched input never reaches the optimiser.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from rheo.profile import Profile, ProfileError
+
+#: columns the fits need, with their SI units
+REQUIRED = {"phi": "1", "v": "m/s", "gammadot": "1/s", "T": "m^2/s^2", "p": "Pa",
+            "tau": "Pa", "mu": "1", "I": "1", "g": "1/s"}
+
+
+class DataError(ValueError):
+    """Coarse-grained input that cannot be fitted."""
+
+
+@dataclass
+class CGData:
+    """One coarse-grained data set (one wall speed)."""
+    name: str
+    profile: Profile
+    U: float                     # inner-wall speed (m/s)
+    r_in: float                  # wall radii (m): faces of the wall grains
+    r_out: float
+    d: float                     # grain diameter (m)
+    rho_s: float                 # grain density (kg/m^3)
+    path: Path | None = None
+    batches: list = field(default_factory=list)      # per-batch Profiles
+
+    @property
+    def r(self) -> np.ndarray:
+        return self.profile.r
+
+    def __getitem__(self, name):
+        return self.profile[name]
+
+    def se(self, name) -> np.ndarray:
+        """Standard error of a field (NaN where unknown)."""
+        key = f"{name}_se"
+        return self.profile[key] if key in self.profile else np.full(self.r.shape, np.nan)
+
+    def resampled(self, weights: np.ndarray) -> "CGData":
+        """The data set with every field replaced by the weighted mean of the
+        batch profiles (a bootstrap replicate when the weights are counts of a
+        resample of the batches)."""
+        if not self.batches:
+            raise DataError(f"{self.name}: no per-batch profiles (cg_batches.csv) to resample")
+        w = np.asarray(weights, float) / np.sum(weights)
+        fields = {k: sum(wi * b[k] for wi, b in zip(w, self.batches)) for k in REQUIRED}
+        prof = Profile({"r": self.r.copy()}, fields, meta=dict(self.profile.meta))
+        return CGData(self.name, prof, self.U, self.r_in, self.r_out, self.d, self.rho_s, self.path)
+
+
+def _context_from_scene(path: Path) -> dict:
+    from rheo import scene as scenes
+    sc = scenes.load(path)
+    U = sc.loading.U[0] if sc.loading.U else None
+    return {"U": U, "r_in": sc.geometry.r_in, "r_out": sc.geometry.r_out, "d": sc.material.d,
+            "rho_s": sc.material.rho_s, "name": sc.name}
+
+
+def check_profile(prof: Profile, where: str) -> None:
+    """Required columns present, in SI units, finite and non-empty."""
+    missing = [k for k in REQUIRED if k not in prof.fields]
+    if missing:
+        raise DataError(f"{where}: missing column(s) {', '.join(missing)}; a coarse-grained "
+                        f"profile needs {', '.join(REQUIRED)} (rheo cg writes them)")
+    for k, unit in REQUIRED.items():
+        if prof.units.get(k) != unit:
+            raise DataError(f"{where}: column {k!r} is in [{prof.units.get(k)}], allowed: [{unit}] (SI)")
+    if prof.r.size < 5:
+        raise DataError(f"{where}: {prof.r.size} radial points, need >= 5")
+    if np.any(np.diff(prof.r) <= 0):
+        raise DataError(f"{where}: column 'r' must increase strictly")
+    for k in REQUIRED:
+        if not np.all(np.isfinite(prof[k])):
+            raise DataError(f"{where}: column {k!r} has non-finite values")
+
+
+def load(path, U: float | None = None, name: str | None = None) -> CGData:
+    """Load ``cg_profile.csv`` (and ``cg_batches.csv`` beside it, if any).
+
+    U overrides the wall speed of the metadata / scene.
+    """
+    path = Path(path)
+    if path.is_dir():
+        path = path / "cg_profile.csv"
+    if not path.exists():
+        raise DataError(f"{path}: no such file")
+    try:
+        prof = Profile.read_csv(path)
+    except (ProfileError, ValueError) as err:
+        raise DataError(f"{path}: not a profile CSV ({err})") from None
+    check_profile(prof, str(path))
+    meta = prof.meta
+    ctx = {"U": meta.get("U"), "r_in": meta.get("r_in"), "r_out": meta.get("r_out"),
+           "d": meta.get("d"), "rho_s": meta.get("rho_s"), "name": meta.get("run") or meta.get("scene")}
+    scene_path = path.parent / "scene.toml"
+    if any(ctx[k] is None for k in ("U", "r_in", "r_out")) and scene_path.exists():
+        ctx = {**_context_from_scene(scene_path), **{k: v for k, v in ctx.items() if v is not None}}
+    if U is not None:
+        ctx["U"] = U
+    for key in ("U", "r_in", "r_out", "d", "rho_s"):
+        val = ctx.get(key)
+        if val is None:
+            raise DataError(f"{path}: no {key!r} in the profile metadata and no scene.toml beside it; "
+                            f"give it (e.g. --U for the wall speed)")
+        if not (np.isfinite(val) and val > 0):
+            raise DataError(f"{path}: {key} = {val!r}, allowed: a positive number (SI)")
+    if not ctx["r_in"] < prof.r[0] < prof.r[-1] < ctx["r_out"] + 1e-12:
+        raise DataError(f"{path}: profile radii [{prof.r[0]:.4g}, {prof.r[-1]:.4g}] m are not inside "
+                        f"the walls r_in = {ctx['r_in']:.4g}, r_out = {ctx['r_out']:.4g} m")
+    data = CGData(name or ctx["name"] or path.parent.name, prof, float(ctx["U"]), float(ctx["r_in"]),
+                  float(ctx["r_out"]), float(ctx["d"]), float(ctx["rho_s"]), path)
+    bpath = path.parent / "cg_batches.csv"
+    if bpath.exists():
+        data.batches = _batches(bpath, prof)
+    return data
+
+
+def _batches(path: Path, prof: Profile) -> list:
+    flat = Profile.read_csv(path, coords=("batch", "r"))
+    out = []
+    for b in np.unique(flat["batch"]):
+        sel = flat["batch"] == b
+        if not np.allclose(flat["r"][sel], prof.r, rtol=1e-9, atol=0):
+            raise DataError(f"{path}: batch {int(b)} is on another radial grid than the profile")
+        out.append({k: flat[k][sel] for k in REQUIRED})
+    return out
+
+
+# ---------------------------------------------------------------- region
+def torque_region(data: CGData, tol: float = 0.05, wall_gap: float = 1.0) -> np.ndarray:
+    """Mask of the fitted region: the contiguous run of points around the
+    middle of the gap where r^2 tau stays within ``tol`` of its median there
+    (momentum balance holds, so mu(r) = mu_i r_in^2/r^2), at least
+    ``wall_gap`` grain diameters from either wall."""
+    r = data.r
+    c = r**2 * data["tau"]
+    inside = (r > data.r_in + wall_gap * data.d) & (r < data.r_out - wall_gap * data.d)
+    if inside.sum() < 3:
+        raise DataError(f"{data.name}: fewer than 3 points farther than {wall_gap} d from the walls")
+    mid = np.flatnonzero(inside)[inside.sum() // 2]
+    ref = np.median(c[inside])
+    ok = inside & (np.abs(c / ref - 1.0) <= tol)
+    if not ok[mid]:
+        mid = np.flatnonzero(ok)[len(np.flatnonzero(ok)) // 2] if ok.any() else mid
+    lo = hi = mid
+    while lo > 0 and ok[lo - 1]:
+        lo -= 1
+    while hi < r.size - 1 and ok[hi + 1]:
+        hi += 1
+    mask = np.zeros(r.size, bool)
+    mask[lo:hi + 1] = True
+    if mask.sum() < 5:
+        raise DataError(f"{data.name}: the region where r^2 tau is constant within {100 * tol:g} % "
+                        f"has {mask.sum()} points, need >= 5; widen the tolerance or give --region")
+    return mask
+
+
+def region_mask(data: CGData, spec: str | None) -> np.ndarray:
+    """``None``/"auto": :func:`torque_region`; "a:b": (r - r_in)/d in [a, b]."""
+    if spec in (None, "auto"):
+        return torque_region(data)
+    try:
+        a, b = (float(x) for x in spec.split(":"))
+    except ValueError:
+        raise DataError(f"region = {spec!r}: allowed 'auto' or 'a:b' in grain diameters from the "
+                        "inner wall, e.g. '2:12'") from None
+    x = (data.r - data.r_in) / data.d
+    mask = (x >= a) & (x <= b)
+    if mask.sum() < 5:
+        raise DataError(f"region = {spec!r}: {mask.sum()} points of {data.name} inside, need >= 5 "
+                        f"(the data span {x[0]:.2f} to {x[-1]:.2f} d)")
+    return mask

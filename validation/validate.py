@@ -1,0 +1,174 @@
+"""FE versus DEM: fit every model to every coarse-grained data set, then
+measure where each fitted model agrees with the DEM.
+
+:func:`validate` is the pipeline behind ``rheo validate``; it returns a
+:class:`Validation` that :mod:`validation.report` turns into tables, figures
+and words.  Order per data set (the seed's section 7.2.3):
+
+1. fitted region (default: where r^2 tau is constant), measured mu_i and p;
+2. mu_s from the divergence of the cooperativity length (pooled over the
+   data sets unless given);
+3. local mu(I) (b on the yielded points), Bocquet (r_w, delta_B; beta from
+   the sqrt T - shear-rate power law), gradient expansion (b, nu_l, mu_i on
+   I), cooperative (A, b, mu_i on g), each with Jacobian standard errors and
+   bootstrap intervals over batches of DEM snapshots;
+4. one cooperative parameter set for all speeds (joint fit);
+5. metrics: relative L2 and log-velocity errors in the region.
+
+A parameter the data do not determine (the optimum runs onto a bound: b of
+the gradient expansion, whose cost is flat over decades) is held at the
+local-law value, and the fit says so, with the cost profile that shows it.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from . import fits
+from .data import CGData, region_mask
+from .fitting import FitError
+from .models import bocquet_velocity
+
+MODELS = ("local", "bocquet", "gradient_expansion", "cooperative")
+
+
+@dataclass
+class SpeedResult:
+    data: CGData
+    mask: np.ndarray
+    mu_s_estimate: dict
+    fits: dict = field(default_factory=dict)          # model -> Fit
+    beta: dict = field(default_factory=dict)          # "planar"/"couette" -> fit_beta dict
+    predicted: dict = field(default_factory=dict)     # model -> {"v": ..., target: ...}
+    metrics: dict = field(default_factory=dict)       # model -> {metric: value}
+    notes: list = field(default_factory=list)
+    failures: dict = field(default_factory=dict)      # model -> message
+
+
+@dataclass
+class Validation:
+    results: list
+    mu_s: float
+    mu_s_source: str
+    options: dict
+    joint: object = None                              # Fit or None
+    joint_metrics: dict = field(default_factory=dict)
+
+
+def _log_velocity_error(v_model, v_dem, mask) -> float:
+    sel = mask & (v_model > 0) & (v_dem > 0)
+    if not sel.any():
+        return float("inf")
+    return float(np.sqrt(np.mean(np.log10(v_model[sel] / v_dem[sel]) ** 2)))
+
+
+def metrics(v_model, v_dem, mask, target=None) -> dict:
+    """Relative L2 velocity error and rms log10 velocity ratio over the region
+    (+ the relative L2 error of the fitted field, if given as (model, data)).
+    A model velocity of 0 where the DEM moves (local law below yield) counts
+    as a log error of its share of points, reported separately."""
+    out = {"v_rel_l2": float(np.linalg.norm((v_model - v_dem)[mask]) / np.linalg.norm(v_dem[mask])),
+           "v_log_rms": _log_velocity_error(v_model, v_dem, mask),
+           "v_zero_fraction": float(np.mean(v_model[mask] <= 0))}
+    if target is not None:
+        m, d = target
+        out["field_rel_l2"] = float(np.linalg.norm((m - d)[mask]) / np.linalg.norm(d[mask]))
+    return out
+
+
+def _nonlocal_with_fallback(res: SpeedResult, model: str, mu_s: float, b_local, opts) -> None:
+    d, m = res.data, res.mask
+    kw = {"objective": opts["objective"], "fluidity_bc": opts["fluidity_bc"], "n_boot": opts["n_boot"]}
+    try:
+        f = fits.fit_nonlocal(d, m, model, mu_s, **kw)
+    except FitError as err:
+        if b_local is None or "bound of b" not in str(err):
+            raise
+        prof = fits.cost_profile(d, m, model, mu_s, "b", np.geomspace(0.03, 10, 7),
+                                 objective=opts["objective"], fluidity_bc=opts["fluidity_bc"])
+        f = fits.fit_nonlocal(d, m, model, mu_s, b=b_local, **kw)
+        f.extra["b_profile"] = prof
+        rms = [c for _, c in prof if np.isfinite(c)]
+        res.notes.append(f"{model}: b is not determined by the {d.name} profile (the fit ran onto its "
+                         f"bound; rms residual {min(rms):.4g} to {max(rms):.4g} for b from 0.03 to 10); "
+                         f"b is held at the local-law fit {b_local:.3g}")
+    res.fits[model] = f
+
+
+def validate(datasets, models=MODELS, *, region=None, objective="linear", n_boot=50,
+             joint=True, mu_s=None, fluidity_bc="zero", log=print) -> Validation:
+    """Fit and compare; ``log`` receives one progress line per step."""
+    unknown = [m for m in models if m not in MODELS]
+    if unknown:
+        raise ValueError(f"models {unknown}: allowed {', '.join(MODELS)}")
+    if not datasets:
+        raise ValueError("no data sets given")
+    opts = {"models": list(models), "region": region or "auto", "objective": objective,
+            "n_boot": n_boot, "fluidity_bc": fluidity_bc}
+    results = []
+    for d in datasets:
+        mask = region_mask(d, region)
+        est = fits.estimate_mu_s(d, mask)
+        results.append(SpeedResult(d, mask, est))
+        x = (d.r[mask] - d.r_in) / d.d
+        log(f"{d.name}: U = {d.U:g} m/s, region {x[0]:.2f}-{x[-1]:.2f} d, measured mu_i "
+            f"{fits.measured_mu_i(d, mask):.4f}, mu_s from the xi divergence {est['mu_s']:.4f}")
+    if mu_s is None:
+        mu_s = float(np.mean([r.mu_s_estimate["mu_s"] for r in results]))
+        source = f"mean of the per-speed xi-divergence estimates ({len(results)} data sets)"
+    else:
+        source = "given"
+    for res in results:
+        d, m = res.data, res.mask
+        b_local = None
+        if "local" in models or any(k in models for k in ("gradient_expansion", "cooperative")):
+            try:
+                fl = fits.fit_local(d, m, mu_s)
+                b_local = float(fl.x[0])
+                if "local" in models:
+                    res.fits["local"] = fl
+                    res.predicted["local"] = fl.extra["fields"]
+            except FitError as err:
+                res.failures["local"] = str(err)
+        if "bocquet" in models:
+            try:
+                fb = fits.fit_bocquet(d, fits.bocquet_region(d, m), objective=objective, n_boot=n_boot)
+                res.fits["bocquet"] = fb
+                res.beta = {"planar": fits.fit_beta(d), "couette": fits.fit_beta(d, couette=True)}
+                vb = bocquet_velocity(d, fb.values["r_w"], fb.values["delta_B"],
+                                      res.beta["planar"]["beta"], fits.wall_speed(d))
+                res.predicted["bocquet"] = {"v": vb, "sqrt_T": fb.extra["sqrt_T"]}
+            except (FitError, ValueError) as err:
+                res.failures["bocquet"] = str(err)
+        for model in ("gradient_expansion", "cooperative"):
+            if model in models:
+                try:
+                    _nonlocal_with_fallback(res, model, mu_s, b_local, opts)
+                    res.predicted[model] = res.fits[model].extra["fields"]
+                except FitError as err:
+                    res.failures[model] = str(err)
+        v = d["v"]
+        targets = {"cooperative": "g", "gradient_expansion": "I", "local": None, "bocquet": "sqrt_T"}
+        for model, pred in res.predicted.items():
+            t = targets[model]
+            dat = np.sqrt(d["T"]) if t == "sqrt_T" else (d[t] if t else None)
+            res.metrics[model] = metrics(pred["v"], v, m, None if t is None else (pred[t], dat))
+        for model, f in res.fits.items():
+            log(f"  {f.summary()}")
+        for model, msg in res.failures.items():
+            log(f"  {model}: FAILED: {msg}")
+    out = Validation(results, mu_s, source, opts)
+    if joint and "cooperative" in models and len(datasets) > 1:
+        try:
+            out.joint = fits.fit_joint_cooperative([r.data for r in results], [r.mask for r in results],
+                                                   mu_s, objective=objective, fluidity_bc=fluidity_bc)
+            for r in results:
+                pred = out.joint.extra["fields"][r.data.name]
+                out.joint_metrics[r.data.name] = metrics(pred["v"], r.data["v"], r.mask,
+                                                         (pred["g"], r.data["g"]))
+            log(f"  {out.joint.summary()}")
+        except FitError as err:
+            out.joint_metrics["failed"] = str(err)
+            log(f"  joint cooperative fit FAILED: {err}")
+    return out
