@@ -280,15 +280,19 @@ def fit_beta(data: CGData, lo: float = 1e-2, hi: float = 10**-0.5, couette: bool
 
 
 # ----------------------------------------------------------------- local
-def fit_local(data: CGData, mask, mu_s: float) -> Fit:
-    """Linear mu(I) = mu_s + b I on the yielded points (mu > mu_s) of the
-    region (mu_s fixed); the velocity follows with the measured mu_i."""
-    mu, I = data["mu"][mask], data["I"][mask]
-    sel = mu > mu_s
+def fit_local(data: CGData, mask, mu_s: float, wall_gap: float = 1.0) -> Fit:
+    """Linear mu(I) = mu_s + b I on the yielded points (mu > mu_s) at least
+    ``wall_gap`` diameters from the walls (mu_s fixed): a local law needs no
+    torque balance, and the yielded points lie mostly inward of the torque
+    region.  The velocity follows with the measured mu_i."""
+    x = (data.r - data.r_in) / data.d
+    inside = (x >= wall_gap) & (data.r <= data.r_out - wall_gap * data.d)
+    sel = inside & (data["mu"] > mu_s)
     if sel.sum() < 2:
-        raise FitError(f"local: {sel.sum()} yielded points (mu > mu_s = {mu_s:.3g}) in the region; "
+        raise FitError(f"local: {sel.sum()} yielded points (mu > mu_s = {mu_s:.3g}) away from the walls; "
                        "need >= 2")
-    f = fit("local", lambda x: (mu_s + x[0] * I[sel]) - mu[sel], (1.0,), (1e-3,), (1e3,), ["b"],
+    mu, I = data["mu"][sel], data["I"][sel]
+    f = fit("local", lambda x: (mu_s + x[0] * I) - mu, (1.0,), (1e-3,), (1e3,), ["b"],
             fixed={"mu_s": mu_s})
     mu_i = measured_mu_i(data, mask)
     p = mean_pressure(data, mask)

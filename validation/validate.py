@@ -17,7 +17,8 @@ and words.  Order per data set (the seed's section 7.2.3):
 
 A parameter the data do not determine (the optimum runs onto a bound: b of
 the gradient expansion, whose cost is flat over decades) is held at the
-local-law value, and the fit says so, with the cost profile that shows it.
+cooperative model's value (the same local mu(I) parameter; else the local
+fit's), and the fit says so, with the cost profile that shows it.
 """
 from __future__ import annotations
 
@@ -77,22 +78,23 @@ def metrics(v_model, v_dem, mask, target=None) -> dict:
     return out
 
 
-def _nonlocal_with_fallback(res: SpeedResult, model: str, mu_s: float, b_local, opts) -> None:
+def _nonlocal_with_fallback(res: SpeedResult, model: str, mu_s: float, b_held, opts) -> None:
     d, m = res.data, res.mask
     kw = {"objective": opts["objective"], "fluidity_bc": opts["fluidity_bc"], "n_boot": opts["n_boot"]}
     try:
         f = fits.fit_nonlocal(d, m, model, mu_s, **kw)
     except FitError as err:
-        if b_local is None or "bound of b" not in str(err):
+        b_value, b_source = b_held
+        if b_value is None or "bound of b" not in str(err):
             raise
         prof = fits.cost_profile(d, m, model, mu_s, "b", np.geomspace(0.03, 10, 7),
                                  objective=opts["objective"], fluidity_bc=opts["fluidity_bc"])
-        f = fits.fit_nonlocal(d, m, model, mu_s, b=b_local, **kw)
+        f = fits.fit_nonlocal(d, m, model, mu_s, b=b_value, **kw)
         f.extra["b_profile"] = prof
         rms = [c for _, c in prof if np.isfinite(c)]
         res.notes.append(f"{model}: b is not determined by the {d.name} profile (the fit ran onto its "
                          f"bound; rms residual {min(rms):.4g} to {max(rms):.4g} for b from 0.03 to 10); "
-                         f"b is held at the local-law fit {b_local:.3g}")
+                         f"b is held at the {b_source} fit {b_value:.3g}")
     res.fits[model] = f
 
 
@@ -141,11 +143,14 @@ def validate(datasets, models=MODELS, *, region=None, objective="linear", n_boot
                 res.predicted["bocquet"] = {"v": vb, "sqrt_T": fb.extra["sqrt_T"]}
             except (FitError, ValueError) as err:
                 res.failures["bocquet"] = str(err)
-        for model in ("gradient_expansion", "cooperative"):
-            if model in models:
+        b_held = (b_local, "local-law")
+        for model in ("cooperative", "gradient_expansion"):      # cooperative first: its b is held
+            if model in models:                                   # by the gradient expansion if needed
                 try:
-                    _nonlocal_with_fallback(res, model, mu_s, b_local, opts)
+                    _nonlocal_with_fallback(res, model, mu_s, b_held, opts)
                     res.predicted[model] = res.fits[model].extra["fields"]
+                    if model == "cooperative" and "b" in res.fits[model].names:
+                        b_held = (float(res.fits[model].values["b"]), "cooperative-model")
                 except FitError as err:
                     res.failures[model] = str(err)
         v = d["v"]
