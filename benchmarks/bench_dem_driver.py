@@ -5,7 +5,7 @@ and the LIGGGHTS speed-up from 1 to 2 MPI ranks.
 
 The scene is the reference cell of validation/dem_reference/reference at
 half its depth (3 d, ~7k grains) with short fill, load and shear stages
-(~0.06 s simulated; the lid needs ~0.04 s to come down onto the bed).
+(~0.08 s simulated; the lid needs ~0.05 s to come down onto the bed).
 Each case runs in a fresh directory:
 
 * ``driver np=2``: ``rheo dem run SCENE --np 2 --quiet`` (input generation,
@@ -43,7 +43,7 @@ def bench_scene(dest: Path, quick: bool) -> Path:
     """The reference scene at half depth with short stages (same grains, contacts, walls)."""
     text = SCENE.read_text()
     shear = 0.002 if quick else 0.01
-    stages = (f"settle_time = {0.003 if quick else 0.005}\nload_time = {0.03 if quick else 0.04}\n"
+    stages = (f"settle_time = {0.003 if quick else 0.005}\nload_time = {0.05 if quick else 0.06}\n"
               f"duration = {shear}\n")
     text = text.replace("depth = 2.640000e-03", "depth = 1.320000e-03")
     text = text.replace("duration = 0.6\n", "").replace("load_time = 0.06\n", "")

@@ -124,7 +124,8 @@ def cmd_solve(args) -> int:
 
 
 def cmd_demo(args) -> int:
-    """All four models on the bundled scene, with a comparison figure."""
+    """All four models on the bundled scene, with a comparison figure, then the
+    FE-versus-DEM validation report on the bundled reference DEM data."""
     from .figures import overlay
     sc = scenes.load(args.scene or scenes.default_path())
     out = Path(args.out)
@@ -144,7 +145,16 @@ def cmd_demo(args) -> int:
     lines += [f"| {m} | {u:.6g} | {'' if mu is None else f'{mu:.6f}'} |" for m, u, mu in rows]
     atomic_write_text(out / "summary.md", "\n".join(lines) + "\n")
     print(f"demo written to {out}/ (summary.md, per-model profiles, models_U_*.png)")
-    return 0
+    if args.no_validate:
+        return 0
+    # FE versus DEM on the bundled reference data (fits and FE solves; not the DEM runs)
+    from validation.cli import bundled_profiles, cli_validate
+    profiles = bundled_profiles()
+    if not profiles:
+        print("no bundled reference DEM profiles found; skipping the validation report")
+        return 0
+    print(f"validation: fitting the models to {len(profiles)} bundled coarse-grained DEM profiles")
+    return cli_validate([*map(str, profiles), "--out", str(out / "validate")])
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -168,6 +178,8 @@ def build_parser() -> argparse.ArgumentParser:
                        description="Solve all four models on the bundled seed Couette cell.")
     d.add_argument("--scene", help="scene TOML (default: bundled couette_seed)")
     d.add_argument("--out", default="results/demo", help="output directory")
+    d.add_argument("--no-validate", action="store_true", dest="no_validate",
+                   help="skip the FE-versus-DEM report on the bundled reference data")
     d.set_defaults(func=cmd_demo)
 
     # sub-tools with their own parsers: everything after the word is theirs

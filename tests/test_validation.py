@@ -200,3 +200,13 @@ def test_cli_reports_bad_input(tmp_path, capsys):
     assert "no such file" in capsys.readouterr().err
     assert cli_validate([str(U054), "--region", "40:50", "--out", str(tmp_path / "o")]) == 2
     assert "need >= 5" in capsys.readouterr().err
+
+
+def test_rheo_validate_command(tmp_path, capsys):
+    from rheo.cli import main
+    out = tmp_path / "v"
+    assert main(["validate", str(U054), "--models", "cooperative", "bocquet", "--bootstrap", "0",
+                 "--out", str(out)]) == 0
+    assert "report written" in capsys.readouterr().out
+    params = (out / "params.csv").read_text()
+    assert params.startswith("# command: rheo validate") and "reference_U054" in params

@@ -6,10 +6,20 @@ from __future__ import annotations
 import argparse
 import sys
 import time
+from pathlib import Path
 
 from .data import DataError
 from .fitting import FitError
 from .validate import MODELS
+
+#: the reference DEM data committed with the toolkit (one directory per wall speed)
+BUNDLED = Path(__file__).parent / "dem_reference" / "reference"
+
+
+def bundled_profiles() -> list:
+    """Committed reference profiles (reference_U*/cg_profile.csv), slowest speed first."""
+    found = sorted(BUNDLED.glob("reference_U*/cg_profile.csv"))
+    return sorted(found, key=lambda p: int(p.parent.name.split("_U")[1]))
 
 
 def _parser() -> argparse.ArgumentParser:
