@@ -25,6 +25,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from dem import readers, script  # noqa: E402
+from rheo.provenance import atomic_write_text, command, versions  # noqa: E402
 
 
 def loadtxt_reader(path):
@@ -105,20 +106,31 @@ def main(argv=None) -> int:
     ap.add_argument("paths", nargs="*")
     ap.add_argument("--grains", type=int, default=100_000)
     ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--out", default=None,
+                    help="results file (default results/bench_dem_readers.txt for synthetic files)")
     args = ap.parse_args(argv)
+    lines = [f"# command: {command()}", f"# date: {time.strftime('%Y-%m-%d %H:%M:%S')}",
+             f"# versions: {versions()}", ""]
+
+    def say(s):
+        print(s)
+        lines.append(s)
     with tempfile.TemporaryDirectory() as tmp:
         files = from_args(args.paths) if args.paths else synthetic(Path(tmp), args.grains)
-        print(f"{'file':28s} {'MB':>7s} {'rheo MB/s':>10s} {'loadtxt MB/s':>13s} {'ratio':>6s}")
+        say(f"{'file':28s} {'MB':>7s} {'rheo MB/s':>10s} {'loadtxt MB/s':>13s} {'ratio':>6s}")
         for p in files:
             mb = text_size(p) / 1e6
             t_r = best_time(readers.read_dump, p, args.repeat)
             t_l = best_time(loadtxt_reader, p, args.repeat)
-            print(f"{p.name:28s} {mb:7.1f} {mb / t_r:10.1f} {mb / t_l:13.1f} {t_l / t_r:6.2f}")
+            say(f"{p.name:28s} {mb:7.1f} {mb / t_r:10.1f} {mb / t_l:13.1f} {t_l / t_r:6.2f}")
             # same numbers from both
             a, b = readers.read_dump(p)[0], loadtxt_reader(p)[0]
             key = "x" if "x" in a else "c_pc[10]"
             assert np.allclose(np.asarray(a[key], float), b[key])
-    print(f"(numpy {np.__version__}; best of {args.repeat}; ratio = loadtxt time / rheo time)")
+    say(f"(numpy {np.__version__}; best of {args.repeat}; ratio = loadtxt time / rheo time)")
+    out = args.out or (None if args.paths else Path(__file__).parent / "results" / "bench_dem_readers.txt")
+    if out:
+        atomic_write_text(out, "\n".join(lines) + "\n")
     return 0
 
 
