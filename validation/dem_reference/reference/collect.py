@@ -30,7 +30,7 @@ from rheo import scene as scenes
 from rheo.profile import Profile
 
 HERE = Path(__file__).parent
-KEEP = 4
+KEEP = 4                 # snapshots (with contacts) committed per reference run; 2 for the second data set
 
 
 def step_of(path: Path) -> int:
@@ -66,7 +66,8 @@ def main(argv):
     dt = man["config"]["dt"]
     start = man["schedule"]["shear_start_step"]
     steady = [p for p in snaps if (step_of(p) - start) * dt >= t0 and step_of(p) in conts]
-    pick = steady[:: max(1, len(steady) // KEEP)][:KEEP]
+    keep = 2 if name.startswith("second") else KEEP
+    pick = steady[:: max(1, len(steady) // keep)][:keep]
     for sub in ("snap", "contacts"):
         (dest / sub).mkdir(exist_ok=True)
     for p in () if profile_only else pick:
