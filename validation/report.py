@@ -128,6 +128,21 @@ def _md(rows) -> str:
     return "\n".join(lines)
 
 
+def correlations(val) -> list:
+    """Off-diagonal parameter correlations of every fit (from the Jacobian)."""
+    out = []
+    fitted = [(r.data.name, m, f) for r in val.results for m, f in r.fits.items()]
+    if val.joint is not None:
+        fitted.append(("all speeds", "cooperative (joint)", val.joint))
+    for name, model, f in fitted:
+        n = len(f.names)
+        pairs = [f"corr({f.names[i]}, {f.names[j]}) = {f.corr[i, j]:+.2f}"
+                 for i in range(n) for j in range(i + 1, n) if np.isfinite(f.corr[i, j])]
+        if pairs:
+            out.append(f"- {name}, {model}: " + ", ".join(pairs))
+    return out
+
+
 # ------------------------------------------------------------------ words
 def _span(x, ok):
     """Longest contiguous run of True in ok: (x_lo, x_hi) or None."""
@@ -392,6 +407,7 @@ def write(val, out) -> Path:
         "## Parameters (cf. the seed's Table 7.1)", "", _md(prow), "",
         "## Errors in the fitted region", "", _md(mrow) if mrow else "(none)", "",
         "## Which model agrees where", ""] + findings(val) + [
+        "", "## Parameter correlations (Jacobian)", ""] + correlations(val) + [
         "", "## Figures", ""] + [f"![{p.stem}]({p.name})" for p in sorted(out.glob("*.png"))]
     atomic_write_text(out / "report.md", "\n".join(lines) + "\n")
     return out
