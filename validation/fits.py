@@ -88,7 +88,7 @@ def estimate_mu_s(data: CGData, mask) -> dict:
     l1, l2 = spl.derivative(1)(r), spl.derivative(2)(r)
     k = l2 + l1**2 + l1 / r
     mu = data["mu"][use]
-    out = {"mu": mu, "k": k, "xi": 1.0 / np.sqrt(np.abs(k)), "r": r}
+    out = {"mu": mu, "k": k, "xi": 1.0 / np.sqrt(np.abs(k)), "r": r, "g": data["g"][use], "lap_g": k * data["g"][use]}
     # sub-yield branch: from the first sign change (k < 0 -> k > 0, going out)
     # to the maximum of k beyond it (past which the outer wall bends k down)
     pos = np.flatnonzero((k[:-1] <= 0) & (k[1:] > 0))

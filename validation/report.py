@@ -258,13 +258,27 @@ def fig_stress(val, path):
 
 
 def fig_xi(val, path):
-    fig, ax = plt.subplots(figsize=(5, 4))
+    """Fig. 7.3: xi from the data with g_loc = 0 (open; exact below yield) and
+    with g_loc of the cooperative fit (filled), and the model's A d/|mu - mu_s|^1/2."""
+    fig, ax = plt.subplots(figsize=(5.5, 4))
     for i, r in enumerate(val.results):
-        e = r.mu_s_estimate
-        ax.semilogy(e["mu"], e["xi"] / r.data.d, _marker(i) + "-", ms=3, lw=0.6, mfc="none", label=r.data.name)
+        e, d = r.mu_s_estimate, r.data
+        ax.semilogy(e["mu"], e["xi"] / d.d, _marker(i), ms=4, mfc="none", label=f"{d.name}, g_loc = 0")
+        color = ax.lines[-1].get_color()
+        f = r.fits.get("cooperative")
+        if f is not None:
+            prm = f.params
+            g_loc = law.g_local(e["mu"], f.extra["p"], d.rho_s, d.d, {"mu_s": prm["mu_s"], "b": prm["b"]})
+            with np.errstate(divide="ignore", invalid="ignore"):
+                xi = np.sqrt(np.abs((e["g"] - g_loc) / e["lap_g"]))
+            ax.semilogy(e["mu"], xi / d.d, _marker(i), ms=3, color=color, label=f"{d.name}, fitted g_loc")
+            mu = np.linspace(e["mu"].min(), e["mu"].max(), 200)
+            ax.semilogy(mu, law.cooperativity_length(mu, prm["mu_s"], prm["A"], d.d) / d.d, "-", lw=0.8,
+                        color=color)
     ax.axvline(val.mu_s, color="k", ls="--", lw=0.8, label=f"mu_s = {val.mu_s:.3f}")
-    ax.set(xlabel="mu [1]", ylabel="xi/d [1]", title="cooperativity length from DEM (xi^2 = g/lap g)")
-    ax.legend(fontsize=7)
+    ax.set(xlabel="mu [1]", ylabel="xi/d [1]", ylim=(0.1, 100),
+           title="cooperativity length: xi^2 = (g - g_loc)/lap g (lines: fitted A)")
+    ax.legend(fontsize=6)
     _save(fig, path)
 
 
