@@ -7,7 +7,8 @@ from . import tags
 from .annulus import annulus
 from .axisymmetric import axisymmetric
 from .cell3d import cell3d
+from .eccentric import eccentric_annulus
 from .radial import radial_interval
 from .tagged import TaggedMesh
 
-__all__ = ["TaggedMesh", "annulus", "axisymmetric", "cell3d", "radial_interval", "tags"]
+__all__ = ["TaggedMesh", "annulus", "axisymmetric", "cell3d", "eccentric_annulus", "radial_interval", "tags"]

@@ -39,6 +39,16 @@ def _cases(sc, U=None, mu_i=None):
 def choose_solver(sc, dim: int | None = None) -> tuple[str, str]:
     """Which solver a scene needs, and why (printed): model only what the scene requires."""
     choice = sc.numerics.solver
+    ecc = getattr(sc.geometry, "eccentricity", 0.0)
+    if ecc > 0:
+        if dim is not None or choice not in ("auto", "planar"):
+            asked = f"--dim {dim}" if dim is not None else f"[numerics] solver = {choice!r}"
+            raise SceneError(f"{asked}: [geometry] eccentricity = {ecc:g} m needs the planar "
+                             "coupled solver (allowed: solver = 'auto' or 'planar', no --dim)")
+        return "planar", (f"2D in-plane coupled solve (Taylor-Hood + log-fluidity): eccentric inner "
+                          f"cylinder, eccentricity = {ecc:g} m, which the 1D and r-z solvers cannot model")
+    if choice == "planar" and dim is None:
+        return "planar", "[numerics] solver = 'planar'"
     if dim == 2:
         return "annulus", "2D annulus solve, requested with --dim 2"
     if dim == 1:
@@ -60,7 +70,7 @@ def solve_scene(sc, out: Path, dim: int | None = None, U=None, mu_i=None, quiet=
     kind, why = choose_solver(sc, dim)
     rank0 = MPI.COMM_WORLD.rank == 0       # under mpiexec: one writer, collective solves
     quiet = quiet or not rank0
-    if MPI.COMM_WORLD.size > 1 and kind != "axisymmetric":
+    if MPI.COMM_WORLD.size > 1 and kind not in ("axisymmetric", "planar"):
         why += f" (serial on each of {MPI.COMM_WORLD.size} ranks: the problem is too small to split)"
     if not quiet:
         print(f"{sc.name}: {sc.model.name} model, {why}")
@@ -70,6 +80,9 @@ def solve_scene(sc, out: Path, dim: int | None = None, U=None, mu_i=None, quiet=
     elif kind == "annulus":
         from .annulus import AnnulusSolver
         solver = AnnulusSolver(sc)
+    elif kind == "planar":
+        from .planar import PlanarSolver
+        solver = PlanarSolver(sc)
     else:
         from .axisymmetric import AxisymmetricSolver, shear_zone
         solver = AxisymmetricSolver(sc)
@@ -93,6 +106,18 @@ def solve_scene(sc, out: Path, dim: int | None = None, U=None, mu_i=None, quiet=
             if rank0:
                 res["rz"].to_csv(where / "rz.csv")
                 rz_field(res["rz"], where / "rz_v.png", "v", title)
+            solver.write_fields(res["fields"], where / "fields.xdmf")      # collective
+        elif kind == "planar":
+            if case != "U":
+                raise SceneError("[loading] mu_i: the planar solver imposes the wall speed; give U")
+            res = solver.solve(value)
+            prof = res["mid"]
+            if rank0:
+                for ang, ray in res["rays"].items():
+                    ray.to_csv(where / f"ray_{ang:03.0f}deg.csv")
+                res["azimuthal"].to_csv(where / "azimuthal.csv")
+                res["azimuthal"].plot(where / "azimuthal.png", fields=("v", "gammadot", "p"),
+                                      title=title + " (mid-gap)")
             solver.write_fields(res["fields"], where / "fields.xdmf")      # collective
         else:
             prof = solver.solve(**{case: value})

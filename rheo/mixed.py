@@ -25,9 +25,10 @@ SNES Newton with MUMPS.  ``mean_pressure`` fixes the pressure level when every
 boundary is a velocity condition: the continuity residual becomes
 :math:`\int q\,[\nabla\cdot u\,(L/U) - \epsilon_c (p - \bar p)/p_{ref}]`.  Summed
 over the P1 basis (q = 1) it gives :math:`\epsilon_c\int (p - \bar p) = \oint u\cdot n = 0`
-exactly, so the mean pressure is :math:`\bar p` to solver tolerance for any
-:math:`\epsilon_c`, while the local divergence is perturbed by only
-:math:`\epsilon_c (p - \bar p)/p_{ref}` (default :math:`\epsilon_c = 10^{-9}`).
+(exactly, for rigid-wall data), so the mean pressure is :math:`\bar p` to the
+Newton tolerance divided by :math:`\epsilon_c` (about 1e-10 relative), while the
+local divergence is perturbed by only :math:`\epsilon_c (p - \bar p)/p_{ref}`
+(default :math:`\epsilon_c = 10^{-6}`; 1e-9 left the mean 1e-7 off).
 
 ``exact = (u, p, g)`` (UFL expressions in SI units) turns the problem into a
 manufactured-solution test: the residual of the exact fields is subtracted
@@ -98,7 +99,7 @@ class StokesFluidity(NewtonDriver):
     def __init__(self, tagged, kin: Kinematics, model: str, params: dict, *, d: float, rho_s: float,
                  p_ref: float, L: float, U_ref: float, dirichlet, traction=None, body=None,
                  inertia: float | None = None, mean_pressure: float | None = None, degree: int = 2,
-                 eps: float | None = None, eps_p: float = 1e-3, eps_c: float = 1e-9,
+                 eps: float | None = None, eps_p: float = 1e-3, eps_c: float = 1e-6,
                  regularisation: str = "bercovier_engelman", exact=None, prefix: str = "rheo_th"):
         if model not in ("cooperative", "local"):
             raise ValueError(f"model = {model!r}: the coupled solvers take cooperative or local")
@@ -255,6 +256,7 @@ class StokesFluidity(NewtonDriver):
                 petsc_options_prefix=f"rheo_thproj_{name}_{id(self)}_",
                 petsc_options={"ksp_type": "preonly", "pc_type": "lu",
                                "pc_factor_mat_solver_type": "mumps"}).solve()
+            f.x.scatter_forward()
             f.name = name
             out[name] = f
         return out

@@ -89,6 +89,7 @@ class Geometry:
     r_out: float
     depth: float | None = None
     split_radius: float | None = None
+    eccentricity: float = 0.0     # offset (m) of the inner cylinder's axis (planar solver)
 
     @property
     def gap(self) -> float:
@@ -255,7 +256,7 @@ def _parse_model(t: dict, geo: Geometry, mat: Material) -> Model:
 _TABLES = {"geometry", "material", "loading", "model", "numerics", "boundary", "dem", "scene"}
 BASES = ("frictionless", "fixed", "split")
 TOPS = ("load", "free_surface")
-SOLVERS = ("auto", "radial", "annulus", "axisymmetric")
+SOLVERS = ("auto", "radial", "annulus", "axisymmetric", "planar")
 REGULARISATIONS = ("bercovier_engelman", "papanastasiou", "capped", "barker_gray")
 
 
@@ -264,13 +265,14 @@ def parse(data: dict, *, name: str = "scene", source: str = "") -> Scene:
     _no_unknown(data, "top level", _TABLES)
 
     g = _table(data, "geometry")
-    _no_unknown(g, "geometry", {"r_in", "r_out", "depth", "split_radius"})
+    _no_unknown(g, "geometry", {"r_in", "r_out", "depth", "split_radius", "eccentricity"})
     r_in = _number(g, "geometry", "r_in", lo=0.0, lo_open=False)
     r_out = _number(g, "geometry", "r_out", lo=0.0)
     if r_out <= r_in:
         raise SceneError(f"[geometry] r_out = {r_out!r}: must exceed r_in = {r_in!r}")
     split = _number(g, "geometry", "split_radius", default=None, lo=r_in, hi=r_out)
-    geo = Geometry(r_in, r_out, _number(g, "geometry", "depth", default=None, lo=0.0), split)
+    ecc = _number(g, "geometry", "eccentricity", default=0.0, lo=0.0, lo_open=False, hi=r_out - r_in)
+    geo = Geometry(r_in, r_out, _number(g, "geometry", "depth", default=None, lo=0.0), split, float(ecc))
 
     m = _table(data, "material")
     _no_unknown(m, "material", {"d", "rho_s", "phi"})
@@ -311,6 +313,10 @@ def parse(data: dict, *, name: str = "scene", source: str = "") -> Scene:
     if (boundary.needs_rz or geo.split_radius) and geo.depth is None:
         raise SceneError("[geometry] depth: required for r-z solves (base/top conditions)")
 
+    if geo.eccentricity > 0 and (boundary.needs_rz or gravity > 0):
+        raise SceneError(f"[geometry] eccentricity = {geo.eccentricity!r}: an eccentric cell is solved "
+                         "in plane (no base, top or gravity); allowed only with [boundary] base = "
+                         "'frictionless', top = 'load' and no gravity")
     model = _parse_model(_table(data, "model"), geo, mat)
     if model.name == "bocquet" and mu_i is not None:
         missing = [k for k in ("eta0", "e_n", "phi", "T0") if model.params[k] is None]
