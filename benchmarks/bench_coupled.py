@@ -13,6 +13,12 @@ versus P3 and uniform versus graded meshes (h_wall = h/4 at the moving wall);
 (c) wall time of the largest solve at 1 and 2 MPI ranks and the parallel
 efficiency.  Solve times exclude form compilation (a warm-up solve first).
 Output: benchmarks/results/bench_coupled.txt.
+
+    .venv/bin/python benchmarks/bench_coupled.py --taylor-hood [--quick]
+
+runs only (d): the full r-z Taylor-Hood solver (rheo.meridional) and the
+planar coupled annulus (rheo.planar, concentric) on the same cell, error
+against cost, serial; output benchmarks/results/bench_coupled_taylor_hood.txt.
 """
 from __future__ import annotations
 
@@ -87,7 +93,12 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="small meshes only, no file written")
     ap.add_argument("--no-mpi", action="store_true", help="skip the 2-rank timing")
+    ap.add_argument("--taylor-hood", action="store_true",
+                    help="only section (d), the Taylor-Hood r-z and planar solvers; serial; writes "
+                         "benchmarks/results/bench_coupled_taylor_hood.txt")
     args = ap.parse_args(argv)
+    if args.taylor_hood:
+        return taylor_hood(args.quick)
     REF = reference()
     gap = 23.21e-3 - 16.44e-3
     buf = io.StringIO()
@@ -130,6 +141,86 @@ def main(argv=None):
       f"{'MET' if largest[3] <= 10 else 'NOT MET'}")
     if not args.quick:
         atomic_write_text(ROOT / "benchmarks" / "results" / "bench_coupled.txt", buf.getvalue())
+
+
+def _rel(r, v, ref, name):
+    import numpy as np
+    b = np.interp(r, ref.r, ref[name])
+    return float(np.sqrt(np.mean((v - b) ** 2) / np.mean(b**2)))
+
+
+def one_meridional(h):
+    """Full r-z Taylor-Hood solve of the seed cell (no inertia): (dofs, Newton
+    its incl. the swirl start, seconds, err v, err g) at mid-depth against 1D."""
+    import numpy as np
+    from rheo.axisymmetric import _sample, _walls
+    from rheo.meridional import MeridionalProblem
+    sc = seed_rz(h)
+    base = AxisymmetricSolver(sc)
+    params = dict(sc.model.params)
+    params["fluidity_bc"] = "zero_flux"
+    make = lambda: MeridionalProblem(base.tagged, sc.model.name, params, d=sc.material.d,  # noqa: E731
+                                     load=base.load, walls=_walls(sc, U), U_ref=U)
+    make().solve()                                      # compile + warm-up
+    mp = make()
+    t = time.perf_counter()
+    mp.solve()
+    dt = time.perf_counter() - t
+    f = mp.fields()
+    r = np.linspace(sc.geometry.r_in, sc.geometry.r_out, 161)
+    vals = _sample({"v": f["v"], "g": f["g"]}, np.column_stack([r, np.full_like(r, sc.geometry.depth / 2)]))
+    its = sum(len(hh) - 1 for _, hh in mp.history)
+    return (mp.W.dofmap.index_map.size_global * mp.W.dofmap.index_map_bs, its, dt,
+            _rel(r, vals["v"], REF, "v"), _rel(r, vals["g"], REF, "g"))
+
+
+def one_planar(h):
+    """Planar coupled annulus (concentric seed cell): errors averaged over the rays."""
+    import numpy as np
+    from rheo.planar import PlanarSolver
+    sc = seed_rz(h)
+    PlanarSolver(sc).solve(U)                           # compile + warm-up
+    solver = PlanarSolver(sc)
+    t = time.perf_counter()
+    res = solver.solve(U)
+    dt = time.perf_counter() - t
+    rays = list(res["rays"].values())
+    ev = np.mean([_rel(ray.r, ray["v"], REF, "v") for ray in rays])
+    eg = np.mean([_rel(ray.r, ray["g"], REF, "g") for ray in rays])
+    its = sum(n for _, n in res["mid"].meta["newton"])
+    return res["mid"].meta["numerics"]["dofs"], its, dt, ev, eg
+
+
+def taylor_hood(quick=False):
+    """Section (d): the Taylor-Hood r-z and planar solvers, error against cost;
+    written to benchmarks/results/bench_coupled_taylor_hood.txt."""
+    import os
+    global REF
+    REF = reference()
+    gap = 23.21e-3 - 16.44e-3
+    buf = io.StringIO()
+    p = lambda s="": (print(s), buf.write(s + "\n"))      # noqa: E731
+    p("# bench_coupled.py --taylor-hood: full r-z Taylor-Hood and planar coupled solvers "
+      "(seed annular cell, U = 54 mm/s)")
+    p(f"# command: {command()}")
+    p(f"# date: {time.strftime('%Y-%m-%dT%H:%M:%S%z')}")
+    p(f"# versions: {versions()}")
+    p("# machine: 2 shared cores (busy: a LIGGGHTS run in the background); wall-clock times after a "
+      f"warm-up solve (forms compiled); load average at start {os.getloadavg()[0]:.1f}")
+    p("# error: relative L2 of v and g against the 1D prescribed-stress solution (degree 3, 800 cells); "
+      "r-z at mid-depth, planar averaged over rays at 0, 90, 180 deg")
+    p("# r-z time includes the swirl-only start; planar time includes its 1D start")
+    p()
+    p("## (d) Taylor-Hood P2/P1 (+ P2 log-fluidity): error against cost")
+    p(f"{'case':>26} {'dofs':>8} {'Newton':>7} {'time s':>8} {'err v':>10} {'err g':>10}")
+    ns = (10, 20) if quick else (10, 20, 40)
+    for n in ns:
+        r = one_meridional(gap / n)
+        p(f"{'r-z Taylor-Hood h=gap/' + str(n):>26} {r[0]:8d} {r[1]:7d} {r[2]:8.2f} {r[3]:10.2e} {r[4]:10.2e}")
+    for n in ((4, 8) if quick else (4, 8, 16)):
+        r = one_planar(gap / n)
+        p(f"{'planar h=gap/' + str(n):>26} {r[0]:8d} {r[1]:7d} {r[2]:8.2f} {r[3]:10.2e} {r[4]:10.2e}")
+    atomic_write_text(ROOT / "benchmarks" / "results" / "bench_coupled_taylor_hood.txt", buf.getvalue())
 
 
 REF = None

@@ -5,7 +5,9 @@
 Writes examples/figures/*.png and examples/results.md (numbers, command,
 versions).  Scenes: annular_seed_rz.toml (1), henann_kamrin_deck.toml (2),
 split_bottom.toml (3, swept over filling heights), local_regularisations.toml
-(4).  Each scene states its equations' assumptions in its header.
+(4), eccentric_couette.toml (5, planar coupled solver), annular_seed_rz.toml
+with inertia (6, full r-z Taylor-Hood solver).  ``--only eccentric meridional``
+runs 5 and 6 alone and appends their sections to results.md.  Each scene states its equations' assumptions in its header.
 """
 from __future__ import annotations
 
@@ -139,19 +141,173 @@ def regularisations(lines):
               "![](figures/local_regularisations.png)", ""]
 
 
+def eccentric(lines):
+    """Example 5: eccentric Couette cell, planar coupled solver."""
+    from rheo.planar import PlanarSolver
+    import matplotlib.tri as mtri
+    sc = scenes.load(HERE / "eccentric_couette.toml")
+    U, d, geo = sc.loading.U[0], sc.material.d, sc.geometry
+    solver = PlanarSolver(sc)
+    t = time.perf_counter()
+    res = solver.solve(U)
+    dt = time.perf_counter() - t
+    prob = res["problem"]
+    conc = replace(sc, geometry=replace(geo, eccentricity=0.0))
+    ref = RadialSolver(conc).solve(U=U)
+    # the same planar solve of the concentric cell: its pressure scatter and
+    # ray-to-ray spread are the discretisation floor at this h
+    res0 = PlanarSolver(conc).solve(U)
+    p0 = res0["azimuthal"]["p"] - sc.loading.p
+    mu0 = [float(ray["mu"][0]) for ray in res0["rays"].values()]
+    fig, axes = plt.subplots(1, 3, figsize=(14, 3.8))
+    band = {}
+    for ang, ray in res["rays"].items():
+        x = (ray.r - geo.r_in) / d
+        axes[0].semilogy(x, ray["v"] / U, label=f"ray {ang:g} deg (gap {(ray.r[-1] - geo.r_in) / d:.1f} d)")
+        band[ang] = x[np.argmax(ray["v"] < 0.01 * U)]
+    axes[0].semilogy((ref.r - ref.r[0]) / d, ref["v"] / U, "k--", lw=1, label="concentric, 1D")
+    axes[0].set(xlabel="(rho - r_in)/d, rho from the inner axis", ylabel="v/U", ylim=(1e-6, 2))
+    axes[0].legend(fontsize=7)
+    az = res["azimuthal"]
+    th = np.rad2deg(az.coords["theta"])
+    axes[1].plot(th, az["p"] - sc.loading.p, "C0-")
+    axes[1].set(xlabel="angle about the inner axis [deg]", ylabel="p - p_mean at mid-gap [Pa]")
+    ax2 = axes[1].twinx()
+    ax2.semilogy(th, az["v"] / U, "C1--")
+    ax2.set_ylabel("v/U at mid-gap", color="C1")
+    msh = solver.tagged.mesh
+    X = msh.geometry.x
+    cells = msh.geometry.dofmaps[0]
+    fx, fy = res["fields"]["v_x"], res["fields"]["v_y"]
+    from rheo._dolfinx import dolfinx
+    V1 = dolfinx.fem.functionspace(msh, ("Lagrange", 1))
+    speed = []
+    for f in (fx, fy):
+        f1 = dolfinx.fem.Function(V1)
+        f1.interpolate(f)
+        speed.append(f1.x.array)
+    # P1 dofs and geometry nodes coincide for a first-order mesh only by index map: map by coordinates
+    X1 = V1.tabulate_dof_coordinates()
+    order = {tuple(np.round(c[:2], 12)): i for i, c in enumerate(X1)}
+    idx = np.array([order[tuple(np.round(c[:2], 12))] for c in X])
+    mag = np.hypot(speed[0][idx], speed[1][idx])
+    tri = mtri.Triangulation(X[:, 0] * 1e3, X[:, 1] * 1e3, cells)
+    pc = axes[2].tripcolor(tri, np.log10(np.maximum(mag / U, 1e-6)), shading="gouraud", cmap="viridis")
+    fig.colorbar(pc, ax=axes[2], label="log10 |u|/U")
+    axes[2].set(aspect="equal", xlabel="x [mm]", ylabel="y [mm]")
+    fig.suptitle(f"Eccentric Couette cell (offset {geo.eccentricity / geo.gap:.2f} gap): planar coupled solve, U = {U:g} m/s")
+    fig.tight_layout()
+    fig.savefig(FIG / "eccentric_couette.png", dpi=110)
+    plt.close(fig)
+    its = sum(n for _, n in res["mid"].meta["newton"])
+    mu_w = {ang: float(ray["mu"][0]) for ang, ray in res["rays"].items()}
+    lines += ["## 5. Eccentric Couette cell (seed material, offset 0.3 gap; planar coupled solver)", "",
+              f"{res['mid'].meta['numerics']['dofs']} dofs (P2/P1 Taylor-Hood + P2 log-fluidity, h = gap/10), "
+              f"{its} Newton its, {dt:.1f} s. Mean pressure {sc.loading.p:g} Pa imposed; mid-gap pressure "
+              f"range {az['p'].min() - sc.loading.p:+.2f} to {az['p'].max() - sc.loading.p:+.2f} Pa; the concentric "
+              f"cell at the same h scatters by {p0.min():+.2f} to {p0.max():+.2f} Pa (P1 pressure, discretisation "
+              f"floor): the eccentric variation is only about twice that floor at this h. The concentric wall mu spreads over rays by "
+              f"{max(mu0) - min(mu0):.1e}.", "",
+              "| ray (deg) | local gap (d) | band v > 1 % U (d) | mu at the inner wall |", "|---|---|---|---|"]
+    for ang, ray in res["rays"].items():
+        lines.append(f"| {ang:g} | {(ray.r[-1] - geo.r_in) / d:.2f} | {band[ang]:.2f} | {mu_w[ang]:.4f} |")
+    lines += [f"| concentric (1D) | {geo.gap / d:.2f} | "
+              f"{((ref.r - ref.r[0]) / d)[np.argmax(ref['v'] < 0.01 * U)]:.2f} | {ref.meta['mu_i']:.4f} |", "",
+              "The shear band hugs the inner cylinder, so the eccentricity changes it little: on the narrow "
+              "side the resting outer wall cuts the creep tail short, on the wide side it follows the "
+              "concentric tail further. The ray-to-ray differences of the wall mu are at the "
+              "discretisation floor (compare the concentric spread).", "",
+              "![](figures/eccentric_couette.png)", ""]
+
+
+def meridional_inertia(lines):
+    """Example 6: full r-z (Taylor-Hood) solve of the seed cell with inertia."""
+    from rheo.axisymmetric import AxisymmetricSolver as AS, _walls
+    from rheo.meridional import MeridionalProblem
+    sc = scenes.load(HERE / "annular_seed_rz.toml")
+    base = AS(sc)
+    params = dict(sc.model.params)
+    params["fluidity_bc"] = "zero_flux"
+    rows, keep = [], None
+    for U in sc.loading.U:
+        mp = MeridionalProblem(base.tagged, sc.model.name, params, d=sc.material.d, load=base.load,
+                               walls=_walls(sc, U), U_ref=U, inertia=True)
+        t = time.perf_counter()
+        mp.solve()
+        dt = time.perf_counter() - t
+        sec = mp.secondary()
+        rows.append((U, sec, dt, sum(len(h) - 1 for _, h in mp.history)))
+        keep = mp
+    U = rows[-1][0]
+    f = keep.fields()
+    geo = sc.geometry
+    r = np.linspace(geo.r_in, geo.r_out, 25)[1:-1]
+    z = np.linspace(0, geo.depth, 33)[1:-1]
+    R, Z = np.meshgrid(r, z, indexing="ij")
+    from rheo.axisymmetric import _sample
+    vals = _sample({k: f[k] for k in ("v_r", "v_z", "v", "p")}, np.column_stack([R.ravel(), Z.ravel()]))
+    vr, vz = vals["v_r"].reshape(R.shape), vals["v_z"].reshape(R.shape)
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4))
+    sp = np.hypot(vr, vz)
+    pc = axes[0].pcolormesh(R * 1e3, Z * 1e3, sp / U, shading="auto", cmap="magma")
+    axes[0].streamplot(r * 1e3, z * 1e3, vr.T, vz.T, color="w", density=1.0, linewidth=0.6)
+    fig.colorbar(pc, ax=axes[0], label="|(u_r, u_z)| / U")
+    axes[0].set(xlabel="r [mm]", ylabel="z [mm]", title=f"secondary flow, U = {U:g} m/s (inertia on)")
+    Us = np.array([u for u, *_ in rows])
+    for key, mk in (("u_r", "o-"), ("u_z", "s-")):
+        axes[1].loglog(Us, [s[key] / u for u, s, *_ in rows], mk, label=f"max |{key}| / U")
+    axes[1].loglog(Us, [s["dp"] / sc.loading.p for u, s, *_ in rows], "^-", label="max |p - p_lith| / p")
+    axes[1].loglog(Us, rows[0][1]["u_z"] / Us[0] * (Us / Us[0]) ** 2, "k--", lw=1, label="~ U^2")
+    axes[1].set(xlabel="U [m/s]", title="secondary flow against wall speed")
+    axes[1].legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(FIG / "meridional_inertia.png", dpi=110)
+    plt.close(fig)
+    k = np.log(Us[-1] / Us[0])
+    slope = lambda key: np.log(rows[-1][1][key] / rows[0][1][key]) / k   # noqa: E731
+    lines += ["## 6. Full r-z (Taylor-Hood) solve of the seed cell with inertia", "",
+              "Frictionless base, lid carrying 2000 Pa, no gravity; centrifugal, Coriolis and "
+              "convective terms on (rho = rho_s phi). Without inertia the swirl-only solution is "
+              "exact (tests/test_taylor_hood.py); with it a weak meridional flow appears.", "",
+              "| U (m/s) | max abs u_r (m/s) | max abs u_z (m/s) | max abs u_z / U | max abs(p - p_lith) (Pa) | Newton its | time (s) |",
+              "|---|---|---|---|---|---|---|"]
+    lines += [f"| {u:g} | {s['u_r']:.3e} | {s['u_z']:.3e} | {s['u_z'] / u:.3e} | {s['dp']:.3e} | {n} | {dt:.2f} |"
+              for u, s, dt, n in rows]
+    lines += ["", f"Slopes over the sweep: u_z ~ U^{slope('u_z'):.2f}, u_r ~ U^{slope('u_r'):.2f}, "
+              f"p - p_lith ~ U^{slope('dp'):.2f}: the centrifugal forcing and pressure perturbation scale "
+              "like U^2, the secondary speed relative to U like U^2 (the viscosity p/g falls as 1/U).", "",
+              "![](figures/meridional_inertia.png)", ""]
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="two filling heights only")
+    ap.add_argument("--only", nargs="+", choices=sorted(EXTRA),
+                    help="run only these examples and append their sections to results.md")
     args = ap.parse_args(argv)
     FIG.mkdir(parents=True, exist_ok=True)
+    if args.only:
+        lines = [f"<!-- appended by `{command()}`; versions: {versions()} -->", ""]
+        for name in args.only:
+            EXTRA[name](lines)
+        old = (HERE / "results.md").read_text() if (HERE / "results.md").exists() else ""
+        atomic_write_text(HERE / "results.md", old.rstrip("\n") + "\n\n" + "\n".join(lines) + "\n")
+        print("\n".join(lines))
+        return
     lines = ["# r-z coupled-solver examples", "", f"command: `{command()}`", "",
              f"versions: {versions()}", ""]
     annular(lines)
     deck(lines)
     split_bottom(lines, (0.010, 0.030) if args.quick else (0.010, 0.020, 0.030, 0.040))
     regularisations(lines)
+    for extra in EXTRA.values():
+        extra(lines)
     atomic_write_text(HERE / "results.md", "\n".join(lines) + "\n")
     print("\n".join(lines))
+
+
+#: examples that ``--only`` can run on their own
+EXTRA = {"eccentric": eccentric, "meridional": meridional_inertia}
 
 
 if __name__ == "__main__":

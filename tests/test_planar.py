@@ -14,7 +14,7 @@ import ufl
 
 import meshes
 from rheo import scene as scenes
-from rheo._dolfinx import MPI, dolfinx
+from rheo._dolfinx import dolfinx
 from rheo.cli import choose_solver
 from rheo.planar import PlanarSolver
 from rheo.profile import Profile, compare
@@ -78,16 +78,22 @@ def eccentric(seed):
     return PlanarSolver(_eccentric(seed)).solve(U)
 
 
-def test_eccentric_cell(eccentric, seed):
-    """Mirror symmetry about the x axis, mean pressure = p, a pressure
-    variation around the cell that the concentric cell does not have, and the
-    inner wall driven at U."""
+def test_eccentric_cell(eccentric, seed, reference):
+    """Mirror symmetry about the x axis, mean pressure = p, the creep tail
+    cut short on the narrow side, and the inner wall driven at U."""
     az = eccentric["azimuthal"]
     th, v, p = az.coords["theta"], az["v"], az["p"]
     mirror = (-th) % (2 * np.pi)
     assert np.allclose(np.interp(mirror, th, v, period=2 * np.pi), v, rtol=2e-2, atol=1e-3 * U)
     assert _mean_pressure(eccentric["problem"]) == pytest.approx(seed.loading.p, rel=1e-8)
-    assert 1e-4 < (p.max() - p.min()) / seed.loading.p < 0.1
+    assert (p.max() - p.min()) / seed.loading.p < 1e-2
+    # the narrow side (0 deg): the resting outer wall 10.75 d away (at 10.4 d) cuts the
+    # creep tail below the concentric (1D) one; the wide side (180 deg) follows it longer
+    x = 10.4 * seed.material.d
+    narrow, wide = eccentric["rays"][0.0], eccentric["rays"][180.0]
+    v_1d = np.interp(seed.geometry.r_in + x, reference.r, reference["v"])
+    assert np.interp(seed.geometry.r_in + x, narrow.r, narrow["v"]) < 0.6 * v_1d
+    assert np.interp(seed.geometry.r_in + x, wide.r, wide["v"]) == pytest.approx(v_1d, rel=0.2)
     assert eccentric["mid"]["v"][0] == pytest.approx(U, rel=0.02)
     assert eccentric["mid"].meta["eccentricity"] == pytest.approx(0.3 * seed.geometry.gap)
 
