@@ -141,5 +141,7 @@ def test_two_ranks_match_serial(eccentric, seed, tmp_path):
     for name in ("v", "g", "mu", "p"):
         assert compare(par, eccentric["mid"], name)["rel_l2"] < 1e-8, name
     az = Profile.read_csv(out / "azimuthal.csv")
-    # one mid-gap point differs by ~4e-7 relative (a point on a partition boundary)
+    # one mid-gap point (15 deg) lies 0.5 um from a cell edge: both cells claim it
+    # (collision tolerance) and serial and 2 ranks evaluate it in different cells,
+    # extrapolating the P1 pressure over 0.5 um: a 4e-7 relative difference
     assert np.allclose(az["p"], eccentric["azimuthal"]["p"], rtol=1e-6)
