@@ -4,6 +4,12 @@ Chosen when a scene's walls or loading break the 1D prescribed-stress
 picture: a frictional (``fixed``) or split base, a free surface, gravity.
 Writes the radial profile at mid-depth (and, for split-bottom cells, at the
 surface), an r-z grid profile, and XDMF fields for ParaView.
+
+:class:`MeridionalSolver` does the same with the full r-z Taylor-Hood problem
+(:mod:`rheo.meridional`: u_r, u_z, u_theta, p, optional inertia), chosen by
+``[numerics] solver = "meridional"`` or ``inertia = true``; its profiles add
+the meridional velocity (v_r, v_z), the solved pressure p and, in the
+metadata, the size of the secondary flow.
 """
 from __future__ import annotations
 
@@ -43,6 +49,9 @@ def _walls(scene: Scene, U: float) -> Walls:
 class AxisymmetricSolver:
     """Coupled velocity-fluidity (or local mu(I)) solve of a scene in r-z."""
 
+    #: recorded in the profiles' metadata
+    SOLVER = "r-z coupled swirl (rheo.coupled)"
+
     def __init__(self, scene: Scene):
         m = scene.model
         if m.name not in ("cooperative", "local"):
@@ -62,16 +71,23 @@ class AxisymmetricSolver:
         self.problems = {}
         self._warned = False
 
-    def problem(self, U: float) -> SwirlProblem:
-        """The compiled problem for wall speed U (one per U: walls are Dirichlet data)."""
+    def _problem_args(self, U: float) -> tuple[tuple, dict]:
         sc = self.scene
         params = dict(sc.model.params)
         params["fluidity_bc"] = "zero_flux"
+        return ((self.tagged, sc.model.name, params),
+                dict(d=sc.material.d, load=self.load, walls=_walls(sc, U), U_ref=U,
+                     degree=sc.numerics.degree, eps=sc.numerics.eps,
+                     regularisation=sc.numerics.regularisation))
+
+    def _make_problem(self, U: float):
+        args, kw = self._problem_args(U)
+        return SwirlProblem(*args, **kw)
+
+    def problem(self, U: float) -> SwirlProblem:
+        """The compiled problem for wall speed U (one per U: walls are Dirichlet data)."""
         if U not in self.problems:
-            self.problems[U] = SwirlProblem(
-                self.tagged, sc.model.name, params, d=sc.material.d, load=self.load,
-                walls=_walls(sc, U), U_ref=U, degree=sc.numerics.degree, eps=sc.numerics.eps,
-                regularisation=sc.numerics.regularisation)
+            self.problems[U] = self._make_problem(U)
         return self.problems[U]
 
     def solve(self, U: float, verbose: bool = False) -> dict:
@@ -106,7 +122,7 @@ class AxisymmetricSolver:
     def _line(self, fields, r, z, U, prob, note):
         vals = _sample(fields, np.column_stack([r, np.full_like(r, z)]))
         sc = self.scene
-        p = float(self.load(z))
+        p = float(self.load(z))        # lithostatic; the full r-z solve has p as a field
         v = vals["v"]
         with np.errstate(divide="ignore", invalid="ignore"):
             omega = np.where(r > 0, v / r, np.nan)
@@ -115,9 +131,11 @@ class AxisymmetricSolver:
         f = {"v": v, "omega": omega, "gammadot": vals["gammadot"],
              "mu": vals["mu"]}
         if p > 0:
-            f["I"] = law.inertial_number(vals["gammadot"], sc.material.d, p, sc.material.rho_s)
-        if "g" in vals:
-            f["g"] = vals["g"]
+            p_line = np.maximum(vals["p"], 1e-300) if "p" in vals else p
+            f["I"] = law.inertial_number(vals["gammadot"], sc.material.d, p_line, sc.material.rho_s)
+        for name in ("g", "v_r", "v_z", "p"):
+            if name in vals:
+                f[name] = vals[name]
         meta = self._meta(U, prob, note, f"radial line at z = {z:.6g} m")
         meta["z"] = z
         return Profile({"r": r}, f, meta=meta)
@@ -125,7 +143,7 @@ class AxisymmetricSolver:
     def _meta(self, U, prob, note, what):
         sc = self.scene
         return {"scene": sc.name, "model": sc.model.name, "params": sc.model.params, "U": U,
-                "sample": what, "solver": "r-z coupled swirl (rheo.coupled)",
+                "sample": what, "solver": self.SOLVER,
                 "boundary": {"base": sc.boundary.base, "top": sc.boundary.top},
                 "numerics": {"dimension": 2, "degree": sc.numerics.degree, "h": self.h,
                              "eps": sc.numerics.eps, "regularisation": sc.numerics.regularisation,
@@ -146,6 +164,35 @@ class AxisymmetricSolver:
                 f1.interpolate(f)
                 xf.write_function(f1)
         return path
+
+
+class MeridionalSolver(AxisymmetricSolver):
+    """Full r-z Taylor-Hood solve of a scene (:class:`rheo.meridional.MeridionalProblem`),
+    started from the swirl-only solution; ``[numerics] inertia`` switches on
+    rho (u.grad)u.  Same mesh, walls, load and outputs as the swirl route."""
+
+    SOLVER = "full r-z Taylor-Hood (rheo.meridional)"
+
+    def __init__(self, scene: Scene):
+        super().__init__(scene)
+        self.inertia = bool(getattr(scene.numerics, "inertia", False))
+
+    def _make_problem(self, U: float):
+        from .meridional import MeridionalProblem
+        args, kw = self._problem_args(U)
+        return MeridionalProblem(*args, **kw, inertia=self.inertia)
+
+    def solve(self, U: float, verbose: bool = False) -> dict:
+        """As :meth:`AxisymmetricSolver.solve`; every profile's metadata adds
+        ``inertia``, ``secondary`` (max |u_r|, |u_z|, |u_theta| (m/s) and
+        |p - p_lith| (Pa) over the dofs), ``u_sec_max`` (max |(u_r, u_z)|, m/s)
+        and ``dp_max`` (Pa)."""
+        out = super().solve(U, verbose=verbose)
+        sec = out["problem"].secondary()
+        for key in ("mid", "surface", "rz"):
+            out[key].meta.update(inertia=self.inertia, secondary=sec, u_sec_max=sec["u_sec"],
+                                 dp_max=sec["dp"])
+        return out
 
 
 def _sample(fields: dict, rz: np.ndarray) -> dict:

@@ -49,6 +49,17 @@ def choose_solver(sc, dim: int | None = None) -> tuple[str, str]:
                           f"cylinder, eccentricity = {ecc:g} m, which the 1D and r-z solvers cannot model")
     if choice == "planar" and dim is None:
         return "planar", "[numerics] solver = 'planar'"
+    inertia = getattr(sc.numerics, "inertia", False)
+    if inertia or choice == "meridional":
+        if dim is not None:
+            asked = "inertia = true" if inertia else "solver = 'meridional'"
+            raise SceneError(f"--dim {dim}: [numerics] {asked} needs the full r-z Taylor-Hood "
+                             "solver (no --dim)")
+        if choice == "meridional":
+            return "meridional", ("[numerics] solver = 'meridional'"
+                                  + (", inertia = true" if inertia else ""))
+        return "meridional", ("full r-z Taylor-Hood solve: inertia = true (the centrifugal term "
+                              "drives a meridional flow, which the swirl-only solvers neglect)")
     if dim == 2:
         return "annulus", "2D annulus solve, requested with --dim 2"
     if dim == 1:
@@ -70,7 +81,7 @@ def solve_scene(sc, out: Path, dim: int | None = None, U=None, mu_i=None, quiet=
     kind, why = choose_solver(sc, dim)
     rank0 = MPI.COMM_WORLD.rank == 0       # under mpiexec: one writer, collective solves
     quiet = quiet or not rank0
-    if MPI.COMM_WORLD.size > 1 and kind not in ("axisymmetric", "planar"):
+    if MPI.COMM_WORLD.size > 1 and kind not in ("axisymmetric", "meridional", "planar"):
         why += f" (serial on each of {MPI.COMM_WORLD.size} ranks: the problem is too small to split)"
     if not quiet:
         print(f"{sc.name}: {sc.model.name} model, {why}")
@@ -83,6 +94,9 @@ def solve_scene(sc, out: Path, dim: int | None = None, U=None, mu_i=None, quiet=
     elif kind == "planar":
         from .planar import PlanarSolver
         solver = PlanarSolver(sc)
+    elif kind == "meridional":
+        from .axisymmetric import MeridionalSolver, shear_zone
+        solver = MeridionalSolver(sc)
     else:
         from .axisymmetric import AxisymmetricSolver, shear_zone
         solver = AxisymmetricSolver(sc)
@@ -91,7 +105,7 @@ def solve_scene(sc, out: Path, dim: int | None = None, U=None, mu_i=None, quiet=
     for case, value in cases:
         where = out if len(cases) == 1 else out / f"{case}_{value:g}"
         title = f"{sc.name}: {sc.model.name}, {case} = {value:g}"
-        if kind == "axisymmetric":
+        if kind in ("axisymmetric", "meridional"):
             if case != "U":
                 raise SceneError("[loading] mu_i: the r-z solver imposes wall speeds; give U")
             res = solver.solve(value)
@@ -129,6 +143,9 @@ def solve_scene(sc, out: Path, dim: int | None = None, U=None, mu_i=None, quiet=
         profiles.append(prof)
         if not quiet:
             extra = f", shear zone {prof.meta['shear_zone']}" if "shear_zone" in prof.meta else ""
+            if "u_sec_max" in prof.meta:
+                extra += (f", secondary flow max |(u_r, u_z)| = {prof.meta['u_sec_max']:.3e} m/s, "
+                          f"max |p - p_lith| = {prof.meta['dp_max']:.3e} Pa")
             print(f"  {case} = {value:g}: mu_i = {prof.meta.get('mu_i')}, U = {prof.meta['U']:.6g} m/s"
                   f"{extra} -> {where / 'profile.csv'}")
     if len(cases) > 1 and rank0:
@@ -186,7 +203,8 @@ def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="rheo", description=__doc__.splitlines()[0])
     sub = ap.add_subparsers(dest="command", required=True)
 
-    s = sub.add_parser("solve", help="solve a scene (the solver the scene needs: 1D radial, 2D annulus or r-z)",
+    s = sub.add_parser("solve", help="solve a scene (the solver the scene needs: 1D radial, 2D annulus, "
+                       "r-z swirl, full r-z or planar)",
                        description="Solve a scene; writes profile.csv and profile.png per case.")
     s.add_argument("scene", help="scene TOML file")
     s.add_argument("--model", choices=MODELS, help="override the scene's model "

@@ -146,8 +146,9 @@ class MeridionalProblem(StokesFluidity):
         return self._globalise("full r-z solve", inv_dtau0, max_steps, verbose)
 
     def secondary(self) -> dict:
-        """Magnitude of the meridional flow: max |u_r|, max |u_z| (m/s) over
-        the dofs, and the pressure deviation from lithostatic (Pa)."""
+        """Magnitude of the meridional flow: max |u_r|, max |u_z|, max |u_theta|
+        and max |(u_r, u_z)| ("u_sec") (m/s) over the dofs, and the largest
+        pressure deviation from lithostatic ("dp", Pa)."""
         from ._dolfinx import MPI
         comm = self.W.mesh.comm
         u = self.w.sub(0).collapse()
@@ -159,4 +160,5 @@ class MeridionalProblem(StokesFluidity):
         np_local = p.function_space.dofmap.index_map.size_local
         dp = p.x.array[:np_local] * self.p_ref - self.load(X[:np_local, 1])
         mx = lambda a: comm.allreduce(float(np.max(np.abs(a))) if a.size else 0.0, op=MPI.MAX)
-        return {"u_r": mx(arr[:, 0]), "u_z": mx(arr[:, 1]), "u_theta": mx(arr[:, 2]), "dp": mx(dp)}
+        return {"u_r": mx(arr[:, 0]), "u_z": mx(arr[:, 1]), "u_theta": mx(arr[:, 2]),
+                "u_sec": mx(np.hypot(arr[:, 0], arr[:, 1])), "dp": mx(dp)}

@@ -62,6 +62,16 @@ def _choice(table: dict, where: str, key: str, choices, default: Any = ...):
     return value
 
 
+def _boolean(table: dict, where: str, key: str, default: bool) -> bool:
+    if key not in table:
+        return default
+    value = table[key]
+    if not isinstance(value, bool):
+        raise SceneError(f"[{where}] {key} = {value!r}: wrong type {type(value).__name__}, "
+                         "allowed: true or false")
+    return value
+
+
 def _no_unknown(table: dict, where: str, allowed) -> None:
     for key in table:
         if key not in allowed:
@@ -148,6 +158,7 @@ class Numerics:
     solver: str = "auto"
     eps: float | None = None
     regularisation: str = "bercovier_engelman"
+    inertia: bool = False         # rho (u.grad)u, only in the full r-z (meridional) solver
 
 
 @dataclass(frozen=True)
@@ -256,7 +267,7 @@ def _parse_model(t: dict, geo: Geometry, mat: Material) -> Model:
 _TABLES = {"geometry", "material", "loading", "model", "numerics", "boundary", "dem", "scene"}
 BASES = ("frictionless", "fixed", "split")
 TOPS = ("load", "free_surface")
-SOLVERS = ("auto", "radial", "annulus", "axisymmetric", "planar")
+SOLVERS = ("auto", "radial", "annulus", "axisymmetric", "planar", "meridional")
 REGULARISATIONS = ("bercovier_engelman", "papanastasiou", "capped", "barker_gray")
 
 
@@ -329,7 +340,8 @@ def parse(data: dict, *, name: str = "scene", source: str = "") -> Scene:
                              f"mu_s + dmu = {model['mu_s'] + model['dmu']!r}; allowed below it")
 
     n = _table(data, "numerics", required=False)
-    _no_unknown(n, "numerics", {"degree", "cells", "h", "h_wall", "solver", "eps", "regularisation"})
+    _no_unknown(n, "numerics", {"degree", "cells", "h", "h_wall", "solver", "eps", "regularisation",
+                                "inertia"})
     num = Numerics(
         degree=_number(n, "numerics", "degree", default=2, lo=1, hi=3,
                        lo_open=False, hi_open=False, integer=True),
@@ -341,7 +353,21 @@ def parse(data: dict, *, name: str = "scene", source: str = "") -> Scene:
         eps=_number(n, "numerics", "eps", default=None, lo=0.0, hi=1.0),
         regularisation=_choice(n, "numerics", "regularisation", REGULARISATIONS,
                                default="bercovier_engelman"),
+        inertia=_boolean(n, "numerics", "inertia", default=False),
     )
+    if num.inertia and num.solver not in ("auto", "meridional"):
+        why = {"planar": "the planar solver is Stokes (no convective term)"}.get(
+            num.solver, "it solves the swirl u_theta alone, and inertia drives the meridional "
+            "flow (u_r, u_z) through the centrifugal term")
+        raise SceneError(f"[numerics] inertia = true: needs the full r-z solver, but solver = "
+                         f"{num.solver!r}: {why}; allowed: solver = 'auto' or 'meridional'")
+    if num.inertia and geo.eccentricity > 0:
+        raise SceneError(f"[numerics] inertia = true: not with [geometry] eccentricity = "
+                         f"{geo.eccentricity!r} (the eccentric cell needs the planar solver, which is "
+                         "Stokes); allowed: eccentricity = 0")
+    if (num.inertia or num.solver == "meridional") and geo.depth is None:
+        asked = "inertia = true" if num.inertia else "solver = 'meridional'"
+        raise SceneError(f"[numerics] {asked}: the full r-z solver needs [geometry] depth (m)")
     meta = _table(data, "scene", required=False)
     _no_unknown(meta, "scene", {"name", "description"})
     dem = _table(data, "dem", required=False)
