@@ -30,6 +30,7 @@ from rheo import scene as scenes
 from rheo.profile import Profile
 
 HERE = Path(__file__).parent
+MIN_STEADY = 0.1          # s of shear before averaging starts, at the earliest
 KEEP = 4                 # snapshots (with contacts) committed per reference run; 2 for the second data set
 
 
@@ -58,7 +59,9 @@ def main(argv):
     st = steady_state(run)                    # recomputed: the torque plateau
     if st.get("t_steady") is None:
         raise SystemExit(f"{run}: no torque plateau found; run longer")
-    t0 = st["t_steady"]
+    # the torque settles within a few hundredths of a second, the creep tail near
+    # the outer wall more slowly: average from MIN_STEADY at the earliest
+    t0 = max(st["t_steady"], MIN_STEADY)
     man["steady_state"] = st
     man["steady_state_note"] = "recomputed by collect.py (dem.steady ignores a short tail block)"
     if not profile_only:
@@ -70,6 +73,8 @@ def main(argv):
     pick = steady[:: max(1, len(steady) // keep)][:keep]
     for sub in ("snap", "contacts"):
         (dest / sub).mkdir(exist_ok=True)
+        for old in () if profile_only else (dest / sub).glob("*.dump.gz"):   # a previous pick
+            old.unlink()
     for p in () if profile_only else pick:
         shutil.copy2(p, dest / "snap" / p.name)
         shutil.copy2(conts[step_of(p)], dest / "contacts" / conts[step_of(p)].name)
@@ -77,7 +82,8 @@ def main(argv):
     data = load_snapshots([str(p) for p in steady], [str(conts[step_of(p)]) for p in steady])
     geo, d = sc.geometry, sc.material.d
     U = sc.loading.U[0] if sc.loading.U else None
-    context = {"run": name, "steady_from_s": t0, "snapshots": len(steady), "U": U,
+    context = {"run": name, "steady_from_s": t0, "torque_plateau_from_s": st["t_steady"],
+               "snapshots": len(steady), "U": U,
                "r_in": geo.r_in, "r_out": geo.r_out, "p_load": sc.loading.p, "scene": sc.name}
     batches = []
     prof = coarse_grain(data, Radial.between(geo.r_in, geo.r_out, 40), w=d, d=d,
