@@ -128,6 +128,21 @@ def _md(rows) -> str:
     return "\n".join(lines)
 
 
+def seed_rows(val) -> list:
+    """The seed's Table 7.1 at the speeds of the data sets (nearest within 10 %)."""
+    from rheo.seed import TABLE_7_1
+    rows = []
+    for r in val.results:
+        U = min(TABLE_7_1, key=lambda u: abs(u - r.data.U))
+        if abs(U - r.data.U) > 0.1 * r.data.U:
+            continue
+        t = TABLE_7_1[U]
+        rows.append({"U [m/s]": f"{U:g}", "Bocquet r_w [m]": t["r_w"], "Bocquet delta_B [m]": t["delta_B"],
+                     "Bocquet beta [1]": t["beta"], "GE b [1]": t["ge_b"], "GE nu_l [1]": t["nu_l"],
+                     "coop b [1]": t["b"], "coop A [1]": t["A"]})
+    return rows
+
+
 def correlations(val) -> list:
     """Off-diagonal parameter correlations of every fit (from the Jacobian)."""
     out = []
@@ -419,6 +434,9 @@ def write(val, out) -> Path:
         "", "Units: SI (m, m/s, Pa); values are fit +- Jacobian standard error [bootstrap 95 % interval "
         "over batches of DEM snapshots]; '(held)' marks a parameter not fitted.", "",
         "## Parameters (cf. the seed's Table 7.1)", "", _md(prow), "",
+        "The seed's Table 7.1 at the same speeds, for comparison (its cell: r_in = 16 mm, gap 7.7 mm, "
+        "nearly monodisperse grains; mu_s = 0.26 for every model):", "",
+        _md(seed_rows(val)) if seed_rows(val) else "(no seed values at these speeds)", "",
         "## Errors in the fitted region", "", _md(mrow) if mrow else "(none)", "",
         "## Which model agrees where", ""] + findings(val) + [
         "", "## Parameter correlations (Jacobian)", ""] + correlations(val) + [
