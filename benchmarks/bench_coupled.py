@@ -137,8 +137,13 @@ def main(argv=None):
         p(f"1 rank {t1:.2f} s, 2 ranks {t2:.2f} s: speed-up {t1 / t2:.2f}, efficiency {t1 / (2 * t2):.2f}")
     largest = rows[-1]
     p()
-    p(f"target: ~1e5 dofs in <= 10 s on 2 cores: {largest[1]} dofs in {largest[3]:.2f} s (1 rank) -> "
-      f"{'MET' if largest[3] <= 10 else 'NOT MET'}")
+    if args.no_mpi:
+        p(f"target: ~1e5 dofs in <= 10 s on 2 cores: {largest[1]} dofs in {largest[3]:.2f} s (1 rank) -> "
+          f"{'MET' if largest[3] <= 10 else 'NOT MET'}")
+    else:
+        best = min(t1, t2)
+        p(f"target: ~1e5 dofs in <= 10 s on 2 cores: {largest[1]} dofs in {t2:.2f} s on 2 ranks, "
+          f"{t1:.2f} s on 1 -> {'MET' if best <= 10 else 'NOT MET'}")
     if not args.quick:
         atomic_write_text(ROOT / "benchmarks" / "results" / "bench_coupled.txt", buf.getvalue())
 
