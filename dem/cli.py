@@ -1,4 +1,4 @@
-"""``rheo dem ...`` command line: ``rheo dem run SCENE.toml [--np N] [--out DIR] [--resume]``.
+"""``rheo dem ...`` command line: ``rheo dem run SCENE.toml [--np N] [--out DIR] [--resume [--extend S]]``.
 
 :func:`cli_dem` takes the arguments after ``dem`` and returns an exit code:
 0 done, 1 failed run, 2 bad scene or usage, 130 interrupted (Ctrl-C).
@@ -31,6 +31,9 @@ def _parser() -> argparse.ArgumentParser:
                    help="continue the run in DIR from its last restart file")
     r.add_argument("--speed", type=int, default=None, metavar="I",
                    help="index into [loading] U when the scene lists several speeds")
+    r.add_argument("--extend", type=float, default=None, metavar="SECONDS",
+                   help="with --resume: continue a (finished) run to this longer total shear "
+                        "duration")
     r.add_argument("--quiet", action="store_true", help="no progress line")
     return p
 
@@ -40,8 +43,10 @@ def cli_dem(argv=None) -> int:
     args = _parser().parse_args(argv)
     from . import run as runmod          # noqa: PLC0415 (keeps --help fast)
     try:
+        if args.extend is not None and not args.resume:
+            raise SceneError("--extend: needs --resume (it lengthens an existing run)")
         man = runmod.run(args.scene, out_dir=args.out, np=args.np, resume=args.resume,
-                         progress=not args.quiet, speed=args.speed)
+                         progress=not args.quiet, speed=args.speed, extend=args.extend)
     except SceneError as err:
         print(f"rheo dem: scene error: {err}", file=sys.stderr)
         return 2

@@ -40,6 +40,7 @@ from pathlib import Path
 import numpy as np
 
 from rheo import scene as scenemod
+from rheo.provenance import atomic_write_text
 
 from . import config as configmod
 from . import script as scriptmod
@@ -435,7 +436,7 @@ def prepare(scene_path, out_dir=None, np=None, speed=None):
     return sc, cfg, inputs, Path(out_dir)
 
 
-def run(scene_path, out_dir=None, np=None, resume=False, progress=True, speed=None):
+def run(scene_path, out_dir=None, np=None, resume=False, progress=True, speed=None, extend=None):
     """Run (or resume) the DEM simulation of a scene.
 
     Parameters
@@ -452,6 +453,11 @@ def run(scene_path, out_dir=None, np=None, resume=False, progress=True, speed=No
         Show a progress line on stderr.
     speed : int, optional
         Index into ``[loading] U`` when the scene lists several speeds.
+    extend : float, optional
+        With ``resume``: a longer total shear duration (s).  A finished (or
+        unfinished) run continues from its last restart file up to the new end;
+        the run directory's scene copy records the new duration and the
+        manifest lists the extension.
 
     Returns
     -------
@@ -476,6 +482,9 @@ def run(scene_path, out_dir=None, np=None, resume=False, progress=True, speed=No
         return _start(sc, cfg, inputs, rd, progress, speed, scene_path)
     if old is None:
         raise DemRunError("setup", f"nothing to resume in {str(path)!r}: no manifest.json")
+    if extend is not None:
+        sc, cfg, inputs, old = _extended(scene_path, sc, rd, old, float(extend), np, speed)
+        return _resume(sc, cfg, inputs, rd, old, progress, scene_path)
     if old.get("state") == "finished":
         return old
     saved = (path / "scene.toml").read_text() if (path / "scene.toml").exists() else None
@@ -484,6 +493,37 @@ def run(scene_path, out_dir=None, np=None, resume=False, progress=True, speed=No
                           f"{str(path / 'scene.toml')!r}: resume with that copy, or start a "
                           "new run directory")
     return _resume(sc, cfg, inputs, rd, old, progress, scene_path)
+
+
+def _extended(scene_path, sc, rd, man, duration, np, speed):
+    """Scene, config, inputs and manifest of a run lengthened to ``duration``
+    seconds of shear: the copy of the scene in the run directory gets the new
+    ``[dem] duration``; fill, load and sampling are unchanged."""
+    path = rd.path
+    saved = (path / "scene.toml").read_text()
+    if saved != sc.source:
+        raise DemRunError("setup", f"the scene {str(scene_path)!r} differs from the copy in "
+                          f"{str(path / 'scene.toml')!r}: extend the run with that copy")
+    old_duration = float(man["config"]["duration"])
+    if not duration > old_duration:
+        raise DemRunError("setup", f"--extend {duration:g}: must exceed the run's duration "
+                          f"{old_duration:g} s")
+    text, n = re.subn(r"(?m)^(\s*duration\s*=\s*)[-+0-9.eE]+", lambda m: f"{m.group(1)}{duration!r}",
+                      saved, count=1)
+    if n != 1:
+        raise DemRunError("setup", f"{path / 'scene.toml'}: no [dem] duration line to extend")
+    atomic_write_text(path / "scene.toml", text)
+    sc, cfg, inputs, _ = prepare(path / "scene.toml", path, np, speed)
+    if inputs.schedule.shear_start != man["schedule"]["shear_start_step"]:
+        raise DemRunError("setup", "extending changed the fill/load schedule; start a new run")
+    sch = inputs.schedule
+    man["config"]["duration"] = cfg.duration
+    man["schedule"].update(shear=sch.shear, end_step=sch.end)
+    man["extended"] = man.get("extended", []) + [{"from_duration": old_duration, "to_duration": duration,
+                                                   "at": _now()}]
+    man["state"] = "extending"
+    write_json_atomic(rd.manifest_path, man)
+    return sc, cfg, inputs, man
 
 
 def _base_manifest(sc, cfg, inputs, speed, scene_path) -> dict:

@@ -199,3 +199,23 @@ def test_refuses_existing_run_dir(finished):
     with pytest.raises(runmod.DemRunError, match="exists and is not empty"):
         runmod.run(scene, rd, progress=False)
     assert runmod.run(scene, rd, resume=True, progress=False)["state"] == "finished"
+
+
+def test_extend_a_finished_run(finished, tmp_path):
+    """--resume --extend continues a finished run to a longer shear duration:
+    the snapshots continue on the same lattice up to the new end, none lost or
+    duplicated, and the run directory's scene copy records the new duration."""
+    scene, rd, man, _ = finished
+    copy = tmp_path / "run"
+    shutil.copytree(rd, copy)
+    with pytest.raises(runmod.DemRunError, match="must exceed"):
+        runmod.run(scene, copy, resume=True, progress=False, extend=0.005)
+    out = runmod.run(scene, copy, resume=True, progress=False, extend=0.02)
+    assert out["state"] == "finished" and out["extended"][0]["to_duration"] == 0.02
+    sch = out["schedule"]
+    assert sch["end_step"] > man["schedule"]["end_step"]
+    steps = sorted(runmod.dump_step(p) for p in (copy / "snap").iterdir())
+    assert steps == list(range(sch["shear_start_step"], sch["end_step"] + 1, sch["snapshot"]))
+    h = runmod.read_history(copy)
+    assert np.all(np.diff(h["step"]) > 0) and h["step"][-1] == sch["end_step"]
+    assert "duration = 0.02" in (copy / "scene.toml").read_text()
