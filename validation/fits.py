@@ -120,10 +120,13 @@ def _nonlocal_fit(data, mask, model, names, x0, lo, hi, fixed, target_name, obje
 
     def predict(x):
         try:
-            return nl.solve(**dict(zip(names, x)))[mask]
+            vals = nl.solve(**dict(zip(names, x)))[mask]
         except SolverError as err:           # e.g. gradient-expansion Newton at a bad trial point
             failures.append(str(err)[:200])
             return np.full(int(mask.sum()), np.nan)
+        if getattr(nl.fe, "no_flow", False):  # I = 0, the trivial gradient-expansion solution
+            return np.full(int(mask.sum()), np.nan)
+        return vals
 
     def make_residual(target):
         def res(x):
@@ -134,7 +137,8 @@ def _nonlocal_fit(data, mask, model, names, x0, lo, hi, fixed, target_name, obje
         return res
 
     target = data[target_name][mask]
-    f = fit(model, make_residual(target), x0, lo, hi, names, fixed={**fixed, "fluidity_bc": fluidity_bc})
+    f = _multistart(model, make_residual(target), x0, lo, hi, names,
+                    {**fixed, "fluidity_bc": fluidity_bc}, predict)
     f.extra.update(p=p, objective=objective, target=target_name, solver_failures=len(failures))
     f.extra["region"] = (float(data.r[mask][0]), float(data.r[mask][-1]))
     if n_boot and data.batches:
@@ -150,6 +154,38 @@ _NONLOCAL = {   # name: (start, lower, upper); mu_i bounds are relative to mu_s
     "cooperative": {"A": (0.5, 0.02, 5.0), "b": (1.0, 0.01, 100.0), "mu_i": (None, 1e-4, 2.0)},
     "gradient_expansion": {"b": (1.0, 0.01, 100.0), "nu_l": (0.2, 1e-3, 20.0), "mu_i": (None, 1e-4, 2.0)},
 }
+
+
+def _multistart(model, residual, x0, lo, hi, names, fixed, predict):
+    """The fit from x0 and, if it does not move (a start in the no-flow
+    region has a flat cost) or fails, from shifted starts; the best success
+    wins, and an optimum without flow is an error."""
+    x0 = np.asarray(x0, float)
+    starts = [x0]
+    for scale in (0.3, 3.0):             # the length / rate parameters, in turn
+        x = x0.copy()
+        for i, n in enumerate(names):
+            if n in ("A", "nu_l"):
+                x[i] = np.clip(x[i] * scale, lo[i] * 1.01, hi[i] * 0.99)
+            elif n == "mu_i":
+                x[i] = np.clip(x[i] + 0.05 * (scale > 1), lo[i] * 1.001, hi[i] * 0.999)
+        starts.append(x)
+    best, errors = None, []
+    for k, x in enumerate(starts):
+        try:
+            f = fit(model, residual, x, lo, hi, names, fixed=fixed)
+        except FitError as err:
+            errors.append(str(err))
+            continue
+        moved = f.nfev > 2 and np.all(np.isfinite(predict(f.x)))
+        if moved and (best is None or f.cost < best.cost):
+            best = f
+        if best is not None and k == 0:
+            break                        # the first start worked: no need for more
+    if best is None:
+        raise FitError(errors[0] if errors else f"{model}: no start reached a flowing solution "
+                       f"(tried {len(starts)} starts)")
+    return best
 
 
 def fit_nonlocal(data: CGData, mask, model: str, mu_s: float, *, objective="linear",
