@@ -179,6 +179,7 @@ def findings(val) -> list:
         d, m = r.data, r.mask
         x = (d.r - d.r_in) / d.d
         c = d.r[m] ** 2 * d["tau"][m]
+        out.append("")
         out.append(f"**{d.name}** (U = {d.U:g} m/s): r^2 tau is constant within "
                    f"{100 * (c.max() - c.min()) / (2 * np.median(c)):.1f} % over {x[m][0]:.1f}-{x[m][-1]:.1f} d "
                    f"(the fitted region), so mu = mu_i r_in^2/r^2 holds there with mu_i = "
@@ -215,6 +216,7 @@ def findings(val) -> list:
     if val.joint is not None:
         worst = max(val.joint_metrics[r.data.name]["v_log_rms"] for r in val.results)
         per = [r.fits["cooperative"].values.get("A") for r in val.results if "cooperative" in r.fits]
+        out.append("")
         out.append(f"**Joint cooperative fit** (one A, b for all speeds): A = {val.joint.values['A']:.3f}, "
                    f"b = {val.joint.values['b']:.3f}; per-speed A spans {min(per):.3f}-{max(per):.3f}; "
                    f"worst rms log10 velocity error {worst:.2f}.")
