@@ -11,7 +11,7 @@ A run directory holds (see ``docs/dem.md``)::
     snap/ contacts/ burst/   dumps, gzipped once complete (snap.STEP.dump.gz)
     restart/            loaded.restart, the last two shear.STEP.restart
 
-LIGGGHTS is started as ``stdbuf -o0 mpirun --allow-run-as-root -np N liggghts
+LIGGGHTS is started as ``stdbuf -oL mpirun --allow-run-as-root -np N liggghts
 -in FILE -log none`` (Debian OpenMPI, never the venv's MPICH), in its own
 session, so Ctrl-C reaches the driver only: it stops LIGGGHTS, compresses the
 complete dumps, removes files it cannot vouch for and records the state
@@ -611,7 +611,7 @@ def _resume(sc, cfg, inputs, rd, man, progress, scene_path):
 
 def _launch(cfg, inputs, rd, man, input_name, from_restart, progress):
     exe, mpirun = find_liggghts()
-    cmd = ["stdbuf", "-o0", mpirun, "--allow-run-as-root", "-np", str(cfg.np),
+    cmd = ["stdbuf", "-oL", mpirun, "--allow-run-as-root", "-np", str(cfg.np),
            exe, "-in", input_name, "-log", "none"]
     launch = {"input": input_name, "command": cmd, "from_restart": from_restart,
               "started": _now(), "ended": None, "rc": None}

@@ -80,7 +80,7 @@ def test_tiny_run_end_to_end(finished):
     assert man["checks"]["fill"] == {"requested": 399, "inserted": 399}
     assert man["checks"]["plate"]["rel_error"] <= 0.1
     assert "LIGGGHTS-PUBLIC 3.8.0" in man["versions"]["liggghts"]
-    assert man["command"][:4] == ["stdbuf", "-o0", man["command"][2], "--allow-run-as-root"]
+    assert man["command"][:4] == ["stdbuf", "-oL", man["command"][2], "--allow-run-as-root"]
     for name in ("scene.toml", "in.dem", "plate.stl", "log.liggghts", "history.csv"):
         assert (rd / name).is_file()
     assert (rd / "scene.toml").read_text() == scene.read_text()

@@ -92,9 +92,14 @@ def _nonlocal_with_fallback(res: SpeedResult, model: str, mu_s: float, b_held, o
         f = fits.fit_nonlocal(d, m, model, mu_s, b=b_value, **kw)
         f.extra["b_profile"] = prof
         rms = [c for _, c in prof if np.isfinite(c)]
-        res.notes.append(f"{model}: b is not determined by the {d.name} profile (the fit ran onto its "
-                         f"bound; rms residual {min(rms):.4g} to {max(rms):.4g} for b from 0.03 to 10); "
-                         f"b is held at the {b_source} fit {b_value:.3g}")
+        span = f"rms residual {min(rms):.4g} to {max(rms):.4g} for b from 0.03 to 10"
+        if max(rms) < 1.2 * min(rms):
+            why = f"b is not determined by the {d.name} profile (the fit ran onto its bound; {span})"
+        else:
+            b_best = min((c, b) for b, c in prof if np.isfinite(c))[1]
+            why = (f"the {d.name} profile pushes b onto its bound ({span}, lowest at b = {b_best:.3g}: "
+                   f"the cost keeps falling towards the bound)")
+        res.notes.append(f"{model}: {why}; b is held at the {b_source} fit {b_value:.3g}")
     res.fits[model] = f
 
 
