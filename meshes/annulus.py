@@ -36,11 +36,20 @@ def annulus(r_in, r_out, h, h_wall=None, *, comm=MPI.COMM_WORLD,
     r_in, r_out = _checks.radii(r_in, r_out)
     gap = r_out - r_in
     h, h_wall = _checks.sizes(h, h_wall, limit=gap, limit_name="r_out - r_in")
+    return ring(r_in, r_out, 0.0, h, h_wall, comm=comm, msh_path=msh_path, name="annulus")
+
+
+def ring(r_in, r_out, offset, h, h_wall, *, comm, msh_path, name) -> TaggedMesh:
+    """The region between a circle of radius r_out about the origin and one of
+    radius r_in about (offset, 0) (checked arguments): the concentric and the
+    eccentric annulus.  The size field grows from the inner wall over half
+    the narrowest gap."""
+    narrow = r_out - r_in - offset
 
     def make(g):
         occ = g.model.occ
         (_, surface), = occ.cut([(2, occ.addDisk(0, 0, 0, r_out, r_out))],
-                                [(2, occ.addDisk(0, 0, 0, r_in, r_in))])[0]
+                                [(2, occ.addDisk(offset, 0, 0, r_in, r_in))])[0]
         occ.synchronize()
         curves = [c for _, c in g.model.getBoundary([(2, surface)], oriented=False)]
         inner = [c for c in curves if radius(g, 1, c) < (r_in + r_out) / 2]
@@ -48,7 +57,7 @@ def annulus(r_in, r_out, h, h_wall=None, *, comm=MPI.COMM_WORLD,
         group(g, 1, tags.INNER_WALL, inner)
         group(g, 1, tags.OUTER_WALL, outer)
         group(g, 2, tags.DOMAIN, [surface])
-        size_field(g, h, h_wall, gap / 2, curves=inner,
+        size_field(g, h, h_wall, narrow / 2, curves=inner,
                    sampling=samples(2 * math.pi * r_in, h_wall or h))
 
-    return build(make, 2, comm=comm, msh_path=msh_path, name="annulus")
+    return build(make, 2, comm=comm, msh_path=msh_path, name=name)

@@ -2,12 +2,10 @@
 cylinder's axis is offset from the outer one's."""
 from __future__ import annotations
 
-import math
-
 from rheo._dolfinx import MPI
 
-from . import _checks, tags
-from ._gmsh import build, group, radius, samples, size_field
+from . import _checks
+from .annulus import ring
 from .tagged import TaggedMesh
 
 
@@ -41,19 +39,4 @@ def eccentric_annulus(r_in, r_out, offset, h, h_wall=None, *, comm=MPI.COMM_WORL
                      "would touch)")
     narrow = gap - offset
     h, h_wall = _checks.sizes(h, h_wall, limit=narrow, limit_name="r_out - r_in - offset")
-
-    def make(g):
-        occ = g.model.occ
-        (_, surface), = occ.cut([(2, occ.addDisk(0, 0, 0, r_out, r_out))],
-                                [(2, occ.addDisk(offset, 0, 0, r_in, r_in))])[0]
-        occ.synchronize()
-        curves = [c for _, c in g.model.getBoundary([(2, surface)], oriented=False)]
-        inner = [c for c in curves if radius(g, 1, c) < (r_in + r_out) / 2]
-        outer = [c for c in curves if c not in inner]
-        group(g, 1, tags.INNER_WALL, inner)
-        group(g, 1, tags.OUTER_WALL, outer)
-        group(g, 2, tags.DOMAIN, [surface])
-        size_field(g, h, h_wall, narrow / 2, curves=inner,
-                   sampling=samples(2 * math.pi * r_in, h_wall or h))
-
-    return build(make, 2, comm=comm, msh_path=msh_path, name="eccentric_annulus")
+    return ring(r_in, r_out, offset, h, h_wall, comm=comm, msh_path=msh_path, name="eccentric_annulus")
