@@ -337,11 +337,6 @@ def fit_local(data: CGData, mask, mu_s: float, wall_gap: float = 1.0) -> Fit:
     return f
 
 
-def far_start(f: Fit, factor: float = 5.0) -> np.ndarray:
-    """A start far from an optimum (each parameter scaled by ``factor``), for tests."""
-    return f.x * factor
-
-
 __all__ = ["estimate_mu_s", "fit_cooperative", "fit_gradient", "fit_joint_cooperative",
            "fit_nonlocal", "cost_profile", "fit_bocquet", "fit_beta", "fit_local", "mean_pressure", "measured_mu_i",
            "wall_speed", "FitError"]

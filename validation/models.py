@@ -14,7 +14,7 @@ import numpy as np
 
 from rheo import constitutive as law, kinematics
 from rheo.domain import evaluate, radial
-from rheo.fluidity import COOPERATIVE, GRADIENT, FluidityProblem, SolverError
+from rheo.fluidity import COOPERATIVE, GRADIENT, FluidityProblem
 
 from .data import CGData
 
@@ -115,4 +115,4 @@ def bocquet_velocity(data: CGData, r_w: float, delta_B: float, beta: float, U: f
     return U * np.interp(data.r, grid, v) / v[0]
 
 
-__all__ = ["NonlocalModel", "local_fields", "bocquet_sqrt_T", "bocquet_velocity", "SolverError"]
+__all__ = ["NonlocalModel", "local_fields", "bocquet_sqrt_T", "bocquet_velocity"]

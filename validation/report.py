@@ -410,7 +410,7 @@ def write(val, out) -> Path:
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     head = _header(val)
-    prow, mrow = param_rows(val), metric_rows(val)
+    prow, mrow, seeds = param_rows(val), metric_rows(val), seed_rows(val)
     atomic_write_text(out / "params.csv", _csv(prow, head))
     atomic_write_text(out / "params.md", _md(prow) + "\n")
     if mrow:
@@ -438,7 +438,7 @@ def write(val, out) -> Path:
         "## Parameters (cf. the seed's Table 7.1)", "", _md(prow), "",
         "The seed's Table 7.1 at the same speeds, for comparison (its cell: r_in = 16 mm, gap 7.7 mm, "
         "nearly monodisperse grains; mu_s = 0.26 for every model):", "",
-        _md(seed_rows(val)) if seed_rows(val) else "(no seed values at these speeds)", "",
+        _md(seeds) if seeds else "(no seed values at these speeds)", "",
         "## Errors in the fitted region", "", _md(mrow) if mrow else "(none)", "",
         "## Which model agrees where", ""] + findings(val) + [
         "", "## Parameter correlations (Jacobian)", ""] + correlations(val) + [

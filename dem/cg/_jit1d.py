@@ -326,6 +326,20 @@ def _qcoord(x, y, z, kind, cx, cy, axis):
 
 
 @njit(cache=True)
+def _grain_node(slot, qnode, k, q, nn):
+    """The node of grain slot ``k`` at coordinate ``q``: shared by every
+    segment ending at that grain centre, new if the slot is empty or holds
+    another coordinate.  Returns (node, next free node)."""
+    node = slot[k]
+    if node < 0:
+        slot[k] = nn
+    elif qnode[node] == q:
+        return node, nn
+    qnode[nn] = q
+    return nn, nn + 1
+
+
+@njit(cache=True)
 def contact_segments(X1, X2, f, wall, id1, id2, id_lo, n_ids, kind, cx, cy, axis, z0, z1,
                      d_lo, d_hi, small_tol):
     r"""Branch line integrals of 1D coordinate systems, reduced to node coefficients.
@@ -381,17 +395,7 @@ def contact_segments(X1, X2, f, wall, id1, id2, id_lo, n_ids, kind, cx, cy, axis
         # end 1
         shared = n_ids > 0 and not clipped
         if shared:
-            k = id1[c] - id_lo
-            node = slot[k]
-            if node < 0:
-                slot[k] = nn
-                node = nn
-                qnode[nn] = q1
-                nn += 1
-            elif qnode[node] != q1:
-                node = nn
-                qnode[nn] = q1
-                nn += 1
+            node, nn = _grain_node(slot, qnode, id1[c] - id_lo, q1, nn)
         else:
             if lo_c == 0.0:
                 qa = q1
@@ -404,17 +408,7 @@ def contact_segments(X1, X2, f, wall, id1, id2, id_lo, n_ids, kind, cx, cy, axis
         ia[c] = node
         # end 2
         if shared and not wall[c]:
-            k = id2[c] - id_lo
-            node = slot[k]
-            if node < 0:
-                slot[k] = nn
-                node = nn
-                qnode[nn] = q2
-                nn += 1
-            elif qnode[node] != q2:
-                node = nn
-                qnode[nn] = q2
-                nn += 1
+            node, nn = _grain_node(slot, qnode, id2[c] - id_lo, q2, nn)
         else:
             if hi_c == 1.0:
                 qb = q2

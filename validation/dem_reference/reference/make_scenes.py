@@ -13,46 +13,11 @@ A second, smaller data set (issue 6: the pipeline must be general) comes
 from the same driver and cell at another speed, U = 100 mm/s, sheared for
 0.3 s only: ``second_U100.toml``.
 """
+import sys
 from pathlib import Path
 
-D = 0.44e-3
-TEMPLATE = """# {kind} DEM run: reduced annular cell, U = {U} m/s
-[scene]
-name = "{kind}_U{tag}"
-
-[geometry]
-r_in = 6.22e-3
-r_out = {r_out:.6e}
-depth = {depth:.6e}
-
-[material]
-d = 0.44e-3
-rho_s = 1050.0
-
-[loading]
-p = 2000.0
-U = {U}
-
-[model]
-name = "cooperative"
-mu_s = 0.26
-b = 1.38
-A = 0.401
-
-[dem]
-kn = 1.0e4
-kt = 2.85e3
-restitution = 0.9
-friction = 0.1
-base_friction = 0.0
-polydispersity = 0.1
-duration = {duration}
-load_time = 0.06
-snapshot_interval = 0.01
-contact_interval = 0.01
-restart_interval = 0.02
-np = 2
-"""
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+from cell import scene_text  # noqa: E402
 
 SPEEDS = {"054": 0.054, "170": 0.170, "017": 0.017}
 SECOND = {"100": 0.100}          # second, smaller data set
@@ -62,6 +27,7 @@ if __name__ == "__main__":
     runs = [("reference", SPEEDS, 0.6), ("second", SECOND, 0.3)]
     for kind, speeds, duration in runs:
         for tag, U in speeds.items():
-            text = TEMPLATE.format(kind=kind, U=U, tag=tag, r_out=6.22e-3 + 15 * D, depth=6 * D,
-                                   duration=duration)
-            (here / f"{kind}_U{tag}.toml").write_text(text)
+            name = f"{kind}_U{tag}"
+            text = scene_text(f"{kind} DEM run: reduced annular cell, U = {U} m/s", name, U=U,
+                              depth_d=6, base_friction=0.0, duration=duration, restart=0.02)
+            (here / f"{name}.toml").write_text(text)
