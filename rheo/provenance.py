@@ -25,6 +25,25 @@ def versions() -> dict[str, str]:
 
 
 _COMMAND: list[str] | None = None
+_COMMIT: str | None = None
+
+
+def commit() -> str:
+    """The toolkit's git commit (``+dirty`` with uncommitted changes), or
+    ``unknown`` outside a git checkout."""
+    global _COMMIT
+    if _COMMIT is None:
+        import subprocess
+        root = Path(__file__).resolve().parents[1]
+        try:
+            head = subprocess.run(["git", "-C", str(root), "rev-parse", "HEAD"], capture_output=True,
+                                  text=True, timeout=10, check=True).stdout.strip()
+            dirty = subprocess.run(["git", "-C", str(root), "status", "--porcelain", "-uno"],
+                                   capture_output=True, text=True, timeout=10).stdout.strip()
+            _COMMIT = head + ("+dirty" if dirty else "")
+        except (OSError, subprocess.SubprocessError):
+            _COMMIT = "unknown"
+    return _COMMIT
 
 
 def set_command(argv: list[str]) -> None:
@@ -33,10 +52,14 @@ def set_command(argv: list[str]) -> None:
     _COMMAND = list(argv)
 
 
+def argv() -> list[str]:
+    """The words of the command line of this process (as set by the CLI)."""
+    return list(_COMMAND) if _COMMAND is not None else [Path(sys.argv[0]).name, *sys.argv[1:]]
+
+
 def command() -> str:
     """The command line of this process (as set by the CLI), shell-quoted."""
-    argv = _COMMAND if _COMMAND is not None else [Path(sys.argv[0]).name, *sys.argv[1:]]
-    return " ".join(shlex.quote(a) for a in argv)
+    return " ".join(shlex.quote(a) for a in argv())
 
 
 def atomic_write_text(path: str | Path, text: str) -> None:
@@ -52,3 +75,11 @@ def atomic_write_text(path: str | Path, text: str) -> None:
         if os.path.exists(tmp):
             os.unlink(tmp)
         raise
+
+
+def header_lines(meta: dict | None = None) -> list[str]:
+    """``# key: value`` header lines of a CSV written outside :class:`rheo.profile.Profile`:
+    ``meta`` (scene, what, units, ...) then the command, the versions and the commit."""
+    import json
+    items = {**(meta or {}), "command": command(), "versions": versions(), "commit": commit()}
+    return [f"# {k}: {json.dumps(v)}" for k, v in items.items()]

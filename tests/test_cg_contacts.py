@@ -35,21 +35,82 @@ def test_two_grain_contact_stress_equals_the_analytic_line_integral():
 
 
 def test_contact_virial_is_exact_with_cell_averages():
-    """Bin-averaged stress integrates to -f (x) b exactly, mirrors included,
-    whatever part of the branch lies beyond a wall."""
+    """Bin-averaged stress integrates to -f (x) b times the part of the branch
+    in front of the wall exactly, mirrors included (the part behind the wall
+    is the mirror image's, see test_contact_straddling_a_mirror_wall)."""
     x1, x2 = np.array([0, 0, 0.2]) * D, np.array([0.3, 0.1, -0.75]) * D
     f = np.array([0.2, 0.1, 1.0]) * 1e-3
     snap = _two_grains(x1, x2, f)
     co = Slab(np.linspace(-0.5 * D, 4 * D, 46), area=2.0e-6, walls=(-0.5 * D, 4 * D), mode="cell")
     sc = moments(snap, co, Gaussian(D)).sums["sc"]
     total = (sc * co.widths[:, None]).sum(axis=0).reshape(3, 3)
-    assert np.allclose(total, -np.outer(f, x1 - x2), rtol=1e-12, atol=1e-20)
+    kept = (0.2 + 0.5) / (0.2 + 0.75)
+    assert np.allclose(total, -np.outer(f, x1 - x2) * kept, rtol=1e-12, atol=1e-20)
     rad = Radial(np.linspace(0.01, 0.02, 41), walls=(0.01, 0.02), z_range=(-D, D), mode="cell")
     off = np.array([0.0145, 0.002, 0.0])
     snap = _two_grains(x1 + off, x2 + off, f)
     sc = moments(snap, rad, Gaussian(D)).sums["sc"].reshape(-1, 3, 3)
     trace = (np.trace(sc, axis1=1, axis2=2) * rad.widths).sum()
     assert trace == pytest.approx(-f @ (x1 - x2), rel=1e-12)
+
+
+@pytest.mark.parametrize("w_over_d", [0.25, 1.0])
+@pytest.mark.parametrize("jit", [True, False])
+def test_contact_straddling_a_mirror_wall(w_over_d, jit, monkeypatch):
+    """A grain at z = a in front of a mirror wall at z = 0 touches a glued wall
+    grain at z = -c behind it.  The force crosses every plane 0 < z < a, so
+    the exact coarse-grained stress (mirror kernel W(z - s) + W(z + s)) is
+    -f b_z/|b_z| (C(z + a) - C(z - a)) / A, C the kernel's CDF (a Gaussian
+    cut at 3 w): at the wall face it is
+    the full flux.  Mirroring the whole branch (the old construction) counts
+    its segment behind the wall twice (+36 % at the wall face for w = d)."""
+    from dem.cg import _sum1d
+    monkeypatch.setattr(_sum1d, "use_jit", lambda: jit)
+    a, c, area = 0.6 * D, 0.45 * D, 2.0e-6
+    x1, x2 = np.array([0.0, 0.0, a]), np.array([0.0, 0.0, -c])
+    f = np.array([0.3, 0.0, 1.0]) * 1e-3          # on grain 1: off the wall, plus shear
+    snap = _two_grains(x1, x2, f)
+    w = w_over_d * D
+    co = Slab(np.linspace(0.0, 3 * D, 31), area=area, walls=(0.0, 10 * D))   # far upper wall
+    kernel = Gaussian(w)
+    sc = moments(snap, co, kernel).sums["sc"].reshape(-1, 3, 3) / area
+    z = co.centres
+    flux = kernel.cdf(z + a) - kernel.cdf(z - a)        # (a + c) int_0^1 W(z-q)+W(z+q) ds
+    exact = -np.outer(f, x1 - x2)[None] / (a + c) * flux[:, None, None] / area
+    assert np.allclose(sc, exact, rtol=1e-9, atol=1e-12 * np.abs(exact).max())
+    assert sc[0, 2, 2] * area == pytest.approx(-f[2] * flux[0], rel=1e-9)   # compression
+
+
+def test_force_flux_balance_at_every_radius_up_to_the_walls():
+    """Radial chains of touching grains from the inner glued wall grain (behind
+    the inner face) to the outer one (behind the outer face), each contact
+    carrying the same tangential force f_t: the tangential force through a
+    cylinder, 2 pi r L sigma_rt(r), equals N f_t at every radius from the wall
+    faces inwards, whatever w."""
+    r_in, r_out, L = 20 * D, 30 * D, 4 * D
+    n_chain, n_grain = 64, 10
+    ang = 2 * np.pi * (np.arange(n_chain) + 0.5) / n_chain
+    radii = r_in - 0.45 * D + (r_out - r_in + 0.9 * D) * np.arange(n_grain + 2) / (n_grain + 1)
+    z = 0.5 * L
+    X = np.array([[r * np.cos(t), r * np.sin(t), z] for t in ang for r in radii])
+    ids = np.arange(1, len(X) + 1)
+    k = n_grain + 2
+    i1 = np.array([j * k + i for j in range(n_chain) for i in range(k - 1)])
+    i2 = i1 + 1
+    t_hat = np.column_stack([-np.sin(np.arctan2(X[i1, 1], X[i1, 0])),
+                             np.cos(np.arctan2(X[i1, 1], X[i1, 0])), np.zeros(len(i1))])
+    f_t = 1.0e-3
+    radial = (X[i2] - X[i1]) / np.linalg.norm(X[i2] - X[i1], axis=1)[:, None]
+    f = f_t * t_hat - 2e-3 * radial
+    cont = Contacts(X[i1], X[i2], f, ids[i1], ids[i2])
+    snap = Snapshot(X, None, D / 2, 1e-6, ids=ids, contacts=cont)
+    for w in (0.5 * D, D):
+        co = Radial.between(r_in, r_out, 20, z_range=(0.0, L))
+        fields, _ = derive(moments(snap, co, Gaussian(w)), co)
+        # force theta across the branch r: the unsymmetrised contact stress
+        s_tr = fields["sigma_rt"] - fields["sigma_c_antisym"]
+        through = 2 * np.pi * co.centres * L * s_tr
+        assert np.allclose(through, n_chain * f_t, rtol=1e-9), w
 
 
 def _column(layers=30, nx=6):

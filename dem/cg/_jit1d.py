@@ -326,6 +326,24 @@ def _qcoord(x, y, z, kind, cx, cy, axis):
 
 
 @njit(cache=True)
+def _wall_crossing(x1, y1, zz1, x2, y2, zz2, q1, q2, bound, kind, cx, cy, axis):
+    """Branch parameter ``s`` in [0, 1] where the kernel coordinate of
+    ``X1 + s (X2 - X1)`` equals ``bound``, for a branch with one end on each
+    side of it.  Radial: the root of ``|X_xy(s)|^2 = bound^2`` (a convex
+    quadratic in ``s``, so exactly one root lies between the ends)."""
+    if kind != 0:
+        return (bound - q1) / (q2 - q1)
+    ax, ay = x1 - cx, y1 - cy
+    ex, ey = x2 - x1, y2 - y1
+    a = ex * ex + ey * ey
+    b = 2.0 * (ax * ex + ay * ey)
+    c = ax * ax + ay * ay - bound * bound
+    disc = math.sqrt(max(b * b - 4.0 * a * c, 0.0))
+    s = (-b + disc) / (2.0 * a) if q2 > q1 else (-b - disc) / (2.0 * a)
+    return min(1.0, max(0.0, s))
+
+
+@njit(cache=True)
 def _grain_node(slot, qnode, k, q, nn):
     """The node of grain slot ``k`` at coordinate ``q``: shared by every
     segment ending at that grain centre, new if the slot is empty or holds
@@ -347,7 +365,8 @@ def contact_segments(X1, X2, f, wall, id1, id2, id_lo, n_ids, kind, cx, cy, axis
     The fused form of :func:`dem.cg.fields.contact_line_sums` (one segment
     per branch) followed by the gathering of :meth:`dem.cg.coords._Line.segment_sums`:
     contacts are clipped to the slab (``kind`` 0, radial: ``z0 <= z < z1``),
-    dropped when both ends lie outside ``[d_lo, d_hi]``, their ends are
+    dropped when both ends lie outside ``[d_lo, d_hi]`` and cut at the wall
+    when one end lies behind it (:func:`_wall_crossing`), their ends are
     shared by grain id (``id1``/``id2`` - ``id_lo`` index a table of
     ``n_ids`` slots; ``n_ids = 0``: no ids) and the tensor ``f (x) e``
     (``e = x2 - x1``) is rotated to the frame at the branch midpoint
@@ -387,7 +406,19 @@ def contact_segments(X1, X2, f, wall, id1, id2, id_lo, n_ids, kind, cx, cy, axis
                 hi_c = min(1.0, max(sa, sb))
         in1 = q1 >= d_lo and q1 <= d_hi
         in2 = q2 >= d_lo and q2 <= d_hi
-        if not ((in1 or in2) and hi_c > lo_c):
+        if not (in1 or in2):
+            continue
+        # a branch reaching behind a mirror wall ends at the wall: its part
+        # behind it would be counted twice by the mirror image
+        if in1 and not in2:
+            bound = d_lo if q2 < d_lo else d_hi
+            hi_c = min(hi_c, _wall_crossing(x1, y1, zz1, x2, y2, zz2, q1, q2, bound,
+                                            kind, cx, cy, axis))
+        elif in2 and not in1:
+            bound = d_lo if q1 < d_lo else d_hi
+            lo_c = max(lo_c, _wall_crossing(x1, y1, zz1, x2, y2, zz2, q1, q2, bound,
+                                            kind, cx, cy, axis))
+        if not hi_c > lo_c:
             continue
         s_lo[c] = lo_c
         s_hi[c] = hi_c

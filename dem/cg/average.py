@@ -141,6 +141,19 @@ def coarse_grain(data, coords, w, *, cutoff=3.0, shape="sphere", normalisation="
     return Profile(coords=coords.grid, fields=out, units=units, meta=info)
 
 
+def batches_profile(prof, batches):
+    """The per-batch fields of a radial profile (``batches_out`` of
+    :func:`coarse_grain`) as one Profile on the grid (batch, r), as
+    ``cg_batches.csv``: ``rheo validate`` bootstraps over its batches."""
+    from rheo.profile import Profile
+    r = prof.r
+    flat = {k: np.concatenate([b[k] for b in batches]) for k in batches[0]}
+    return Profile({"batch": np.repeat(np.arange(len(batches)), r.size), "r": np.tile(r, len(batches))},
+                   flat, units={k: prof.units[k] for k in flat},
+                   meta={**{k: v for k, v in prof.meta.items() if k not in ("command", "versions")},
+                         "what": "fields per batch of consecutive snapshots", "n_batches": len(batches)})
+
+
 def _walls_meta(walls):
     if walls and not isinstance(walls[0], (tuple, list)):
         walls = (walls,)

@@ -258,6 +258,27 @@ class _Line:
             out += res["val"][:, :m] + res["d2"][:, m:]
         return out
 
+    def wall_clip(self, X1, X2, q1, q2):
+        """Part ``(s_lo, s_hi)`` of the branches ``X1 + s (X2 - X1)`` in front of
+        the walls: a branch with one end behind a mirror wall ends at the wall,
+        since the mirror image already stands for what lies behind it
+        (numpy twin of :func:`dem.cg._jit1d._wall_crossing`)."""
+        n = len(q1)
+        s_lo, s_hi = np.zeros(n), np.ones(n)
+        lo, hi = self.domain()
+        in1, in2 = self.inside(q1), self.inside(q2)
+        for out_end, s_arr, q_in, q_out in ((~in2 & in1, s_hi, q1, q2), (~in1 & in2, s_lo, q2, q1)):
+            if not out_end.any():
+                continue
+            bound = np.where(q_out[out_end] < lo, lo, hi)
+            s = self._crossing(X1[out_end], X2[out_end], q1[out_end], q2[out_end], bound)
+            s_arr[out_end] = s
+        return s_lo, s_hi
+
+    def _crossing(self, X1, X2, q1, q2, bound):
+        """``s`` where the kernel coordinate crosses ``bound`` (linear coordinate)."""
+        return np.clip((bound - q1) / (q2 - q1), 0.0, 1.0)
+
     def _segment_band_sums(self, kernel, qn, coef, qm, Qs):
         """Line-integral sums from node coefficients: ``sum_n coef_n G(x - qn_n)``
         plus the midpoint-rule part ``Qs = [T, T D^2/24]`` at ``qm``."""
@@ -289,7 +310,17 @@ class Radial(_Line):
         Without an inner wall the axis ``r = 0`` acts as one.
     z_range : (float, float) or None
         Slab ``z0 < z < z1`` (m) averaged over; ``None`` is resolved from the
-        first snapshot (:meth:`resolve`): lowest grain bottom to highest top.
+        first snapshot (:meth:`resolve`): the bed from its lowest grain bottom
+        to its highest grain top, less ``z_margin`` at either end.
+    z_margin : float or None
+        Boundary layer (m) left out of a resolved slab at the base and at the
+        lid (default 0: the full bed); ``None``: the largest grain diameter.
+        Over the full bed, ``sigma_zz`` needs the base and lid contacts
+        (:mod:`dem.planes`); a slab without the boundary layers holds every
+        contact its branches cross without them, but carries only part of
+        the wall torque (the layers next to flat walls carry more of it at
+        the inner wall than at the outer), so the torque balance holds over
+        the full bed only.
     mode : {"point", "cell"}
         Values at bin centres or exact bin averages.
     centre : (float, float)
@@ -303,6 +334,7 @@ class Radial(_Line):
     """
     z_range: tuple | None = None
     centre: tuple = (0.0, 0.0)
+    z_margin: float | None = 0.0
 
     cylindrical = True
     name = "r"
@@ -342,7 +374,12 @@ class Radial(_Line):
         if not inside.any():
             raise ValueError("no particle lies between the walls")
         z, R = snap.x[inside, 2], snap.radius[inside]
-        return dataclasses.replace(self, z_range=(float((z - R).min()), float((z + R).max())))
+        margin = 2.0 * float(R.max()) if self.z_margin is None else float(self.z_margin)
+        z0, z1 = float((z - R).min()) + margin, float((z + R).max()) - margin
+        if not z1 > z0:
+            raise ValueError(f"z_margin = {margin:g} m leaves no slab of the bed "
+                             f"{z0 - margin:g} .. {z1 + margin:g} m; give a smaller z_margin")
+        return dataclasses.replace(self, z_range=(z0, z1), z_margin=margin)
 
     def grid_r(self) -> np.ndarray:
         """Radius of each grid point (m)."""
@@ -393,6 +430,17 @@ class Radial(_Line):
     def transverse(self, X1, X2):
         """Part ``(s_lo, s_hi)`` of the segments ``X1 + s (X2 - X1)`` inside the slab."""
         return _clip_interval(X1[:, 2], X2[:, 2], *self.z_range)
+
+    def _crossing(self, X1, X2, q1, q2, bound):
+        """Root of ``|X_xy(s)|^2 = bound^2`` between the ends (convex in ``s``)."""
+        A = X1[:, :2] - np.asarray(self.centre)
+        E = X2[:, :2] - X1[:, :2]
+        a = np.einsum("ij,ij->i", E, E)
+        b = 2.0 * np.einsum("ij,ij->i", A, E)
+        c = np.einsum("ij,ij->i", A, A) - bound ** 2
+        disc = np.sqrt(np.maximum(b * b - 4.0 * a * c, 0.0))
+        s = np.where(q2 > q1, -b + disc, -b - disc) / (2.0 * a)
+        return np.clip(s, 0.0, 1.0)
 
     def _jit_geometry(self):
         if self.z_range is None:
@@ -571,6 +619,25 @@ class _Grid:
         if "der" not in res:
             res["der"] = np.full((self.dim,) + res["val"].shape, np.nan)
         return res
+
+    def wall_clip(self, X1, X2, q1, q2):
+        """Part ``(s_lo, s_hi)`` of the branches in front of the walls (see
+        :meth:`_Line.wall_clip`); the crossing by bisection, since the domain
+        is a box in the kernel coordinates, which need not be linear in ``s``."""
+        n = len(q1)
+        s_lo, s_hi = np.zeros(n), np.ones(n)
+        in1, in2 = self.inside(q1), self.inside(q2)
+        for out_end, s_arr, a0 in ((in1 & ~in2, s_hi, 0.0), (in2 & ~in1, s_lo, 1.0)):
+            if not out_end.any():
+                continue
+            A, E = X1[out_end], X2[out_end] - X1[out_end]
+            s_in, s_out = np.full(len(A), a0), np.full(len(A), 1.0 - a0)
+            for _ in range(52):                   # to round-off in s
+                mid = 0.5 * (s_in + s_out)
+                ok = self.inside(self.q(A + mid[:, None] * E))
+                s_in, s_out = np.where(ok, mid, s_in), np.where(ok, s_out, mid)
+            s_arr[out_end] = s_in
+        return s_lo, s_hi
 
     def segment_sums(self, kernel, qn, ia, ib, Q):
         from . import _sumnd

@@ -270,7 +270,10 @@ def contact_line_sums(cont, coords, kernel, n_sub=1):
     contact point).  Every pair is listed once, so no factor 1/2.  Contacts
     with both ends outside the domain (wall grain against wall grain) are
     dropped; the part of a branch outside the transverse range (the slab)
-    is clipped.  Components are in the local frame at each sub-segment's
+    is clipped, and so is the part behind a mirror wall (a grain against a
+    glued wall grain): the mirror image of the kept part stands for it, and
+    keeping both would count the segment behind the wall twice (the torque
+    balance then holds at every radius up to the wall faces, docs/cg.md).  Components are in the local frame at each sub-segment's
     midpoint, row = force component, column = branch component.
     """
     K = int(n_sub)
@@ -283,6 +286,9 @@ def contact_line_sums(cont, coords, kernel, n_sub=1):
     X1, X2, f = cont.x1, cont.x2, cont.f
     q1, q2 = coords.q(X1), coords.q(X2)
     s_lo, s_hi = coords.transverse(X1, X2)
+    if hasattr(coords, "wall_clip"):
+        w_lo, w_hi = coords.wall_clip(X1, X2, q1, q2)
+        s_lo, s_hi = np.maximum(s_lo, w_lo), np.minimum(s_hi, w_hi)
     keep = (coords.inside(q1) | coords.inside(q2)) & (s_hi > s_lo)
     if not keep.any():
         return np.zeros(coords.shape + (9,))
@@ -475,6 +481,14 @@ def derive(mom: Moments, coords, *, d=None, rho_s=None):
             F[nm], U[nm] = sym[:, a, b], "Pa"
         if contact:
             F["sigma_c_antisym"], U["sigma_c_antisym"] = 0.5 * (sc[:, 0, 1] - sc[:, 1, 0]), "Pa"
+        if cyl:
+            # simple shear in (theta, r, z) = (flow, gradient, vorticity): the
+            # shear stress the 1D Couette models balance, and the normal
+            # stress differences sqrt(J2) also holds
+            F["tau_rt"], U["tau_rt"] = np.abs(sym[:, 0, 1]), "Pa"
+            F["mu_rt"], U["mu_rt"] = np.abs(sym[:, 0, 1]) / p, "1"
+            F["N1"], U["N1"] = sym[:, 1, 1] - sym[:, 0, 0], "Pa"
+            F["N2"], U["N2"] = sym[:, 0, 0] - sym[:, 2, 2], "Pa"
         for key, label in (("s733", "733"), ("satom", "atom")):
             if key in mom.sums:
                 arr = mom.sums[key]

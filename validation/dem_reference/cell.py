@@ -13,7 +13,7 @@ TEMPLATE = """# {header}
 name = "{name}"
 
 [geometry]
-r_in = 6.22e-3
+r_in = {r_in_text}
 r_out = {r_out:.6e}
 depth = {depth:.6e}
 
@@ -48,7 +48,10 @@ np = 2
 
 
 def scene_text(header: str, name: str, *, U: float, depth_d: int, base_friction: float,
-               duration: float, restart: float) -> str:
-    """TOML of the cell at ``depth_d`` grain diameters deep."""
-    return TEMPLATE.format(header=header, name=name, U=U, r_out=R_IN + 15 * D, depth=depth_d * D,
-                           base_friction=base_friction, duration=duration, restart=restart)
+               duration: float, restart: float, r_in: float = R_IN, gap_d: float = 15) -> str:
+    """TOML of the cell at ``depth_d`` grain diameters deep (``r_in`` at the
+    inner wall-grain faces, gap ``gap_d`` diameters)."""
+    r_in_text = "6.22e-3" if r_in == R_IN else f"{r_in:.6e}"   # reference scenes unchanged
+    return TEMPLATE.format(header=header, name=name, U=U, r_in_text=r_in_text, r_out=r_in + gap_d * D,
+                           depth=depth_d * D, base_friction=base_friction, duration=duration,
+                           restart=restart)
