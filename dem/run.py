@@ -39,7 +39,7 @@ from pathlib import Path
 
 import numpy as np
 
-from rheo import scene as scenemod
+from rheo import provenance, scene as scenemod
 from rheo.provenance import atomic_write_text
 
 from . import config as configmod
@@ -129,6 +129,27 @@ def _versions(liggghts_banner: str | None = None) -> dict:
     if liggghts_banner:
         out["liggghts"] = liggghts_banner
     return out
+
+
+def relative(path, run_dir) -> str:
+    """``path`` relative to the run directory, so a moved or committed run
+    directory records where its scene and command came from, not this machine's
+    absolute paths."""
+    return os.path.relpath(os.path.abspath(path), os.path.abspath(run_dir))
+
+
+def _relative_argv(argv, run_dir, paths=()) -> list[str]:
+    """Command-line words with the paths among them made relative to the run
+    directory: ``PATH`` or ``--opt=PATH`` naming an existing file or directory
+    that holds a ``/`` or a ``.`` or is one of ``paths`` (so a subcommand such as
+    ``dem`` stays a word where a folder has its name)."""
+    known = {os.path.abspath(p) for p in paths}
+    def one(word):
+        key, eq, val = word.partition("=") if word.startswith("-") else ("", "", word)
+        path = val and os.path.exists(val) and (os.sep in val or "." in val
+                                               or os.path.abspath(val) in known)
+        return key + eq + (relative(val, run_dir) if path else val)
+    return [one(w) for w in argv]
 
 
 def _child_env() -> dict:
@@ -526,11 +547,13 @@ def _extended(scene_path, sc, rd, man, duration, np, speed):
     return sc, cfg, inputs, man
 
 
-def _base_manifest(sc, cfg, inputs, speed, scene_path) -> dict:
+def _base_manifest(sc, cfg, inputs, speed, scene_path, run_dir) -> dict:
     cell, sch = inputs.cell, inputs.schedule
+    words = provenance.argv()
+    driver = [words[0], *_relative_argv(words[1:], run_dir, (scene_path, run_dir))]
     return {
         "format": FORMAT,
-        "scene": {"name": sc.name, "file": "scene.toml", "source": str(scene_path),
+        "scene": {"name": sc.name, "file": "scene.toml", "source": relative(scene_path, run_dir),
                   "speed_index": speed, "U": cfg.U},
         "config": {
             "report": cfg.report(), "dt": cfg.dt, "t_c": cfg.t_c,
@@ -542,7 +565,7 @@ def _base_manifest(sc, cfg, inputs, speed, scene_path) -> dict:
                      "shear_start_step": sch.shear_start, "end_step": sch.end,
                      "snapshot": sch.snapshot, "contact": sch.contact,
                      "restart": sch.restart, "thermo": sch.thermo},
-        "driver": " ".join([Path(sys.argv[0]).name, *sys.argv[1:]]),
+        "driver": " ".join(driver),
         "versions": _versions(),
         "state": "created",
         "phase": None,
@@ -566,7 +589,7 @@ def _start(sc, cfg, inputs, rd, progress, speed, scene_path):
     (path / scriptmod.PLATE_FILE).write_text(inputs.plate_stl)
     with open(rd.history_path, "w", newline="") as fh:
         csv.writer(fh).writerow(HISTORY_COLUMNS)
-    man = _base_manifest(sc, cfg, inputs, speed, scene_path)
+    man = _base_manifest(sc, cfg, inputs, speed, scene_path, path)
     write_json_atomic(rd.manifest_path, man)
     return _launch(cfg, inputs, rd, man, "in.dem", None, progress)
 
@@ -613,10 +636,14 @@ def _launch(cfg, inputs, rd, man, input_name, from_restart, progress):
     exe, mpirun = find_liggghts()
     cmd = ["stdbuf", "-oL", mpirun, "--allow-run-as-root", "-np", str(cfg.np),
            exe, "-in", input_name, "-log", "none"]
-    launch = {"input": input_name, "command": cmd, "from_restart": from_restart,
+    # recorded with the programs by name; where they are is a property of the
+    # machine, kept once in versions
+    shown = [Path(w).name if w in (mpirun, exe) else w for w in cmd]
+    man["versions"]["programs"] = {"mpirun": mpirun, "liggghts": exe}
+    launch = {"input": input_name, "command": shown, "from_restart": from_restart,
               "started": _now(), "ended": None, "rc": None}
     man["launches"].append(launch)
-    man["command"] = cmd
+    man["command"] = shown
     man["state"] = "running"
     man["updated"] = _now()
     write_json_atomic(rd.manifest_path, man)

@@ -1,4 +1,4 @@
-"""Command line: ``rheo solve``, ``rheo demo``, ``rheo dem ...``, ``rheo cg ...``, ``rheo validate ...``.
+"""Command line: ``rheo solve``, ``demo``, ``compare``, ``dem ...``, ``cg ...``, ``validate ...``.
 
 Every command writes CSV profiles (SI units in the header, scene, command
 and versions recorded) and PNG figures of them.
@@ -199,6 +199,33 @@ def cmd_demo(args) -> int:
     return cli_validate([*map(str, profiles), "--out", str(out / "validate")])
 
 
+def cmd_compare(args) -> int:
+    """Two profiles of one field on one axis, and their differences printed."""
+    from .figures import compare_figure
+    from .profile import Profile, ProfileError, compare
+    profiles = []
+    for path in (args.first, args.second):
+        if not Path(path).is_file():
+            raise ProfileError(f"{path}: no such file")
+        prof = Profile.read_csv(path)
+        if args.field not in prof.fields:
+            raise ProfileError(f"--field {args.field}: {path} has no such field; it has: "
+                               f"{', '.join(f for f in prof.fields if not f.endswith('_se'))}")
+        profiles.append(prof)
+    err = compare(*profiles, args.field)
+    unit = profiles[0].units[args.field]
+    text = (f"{args.field}: relative L2 {err['rel_l2']:.4g}, max |diff| {err['max_abs']:.4g} {unit}, "
+            f"log10 rms {err['log10_rms']:.4g} ({err['n_positive']} of {err['n']} points positive)")
+    labels = [p.meta.get("title") or str(Path(Path(path).parent.name) / Path(path).name)
+              for p, path in zip(profiles, (args.first, args.second))]
+    out = Path(args.out or Path("results") / f"compare_{args.field}.png")
+    short = (f"{args.field}: rel. L2 {err['rel_l2']:.3g}, max |diff| {err['max_abs']:.3g} {unit}, "
+             f"log10 rms {err['log10_rms']:.3g}")
+    compare_figure(profiles, labels, args.field, out, title=f"{labels[0]} vs {labels[1]}\n{short}")
+    print(f"{text}\nfigure: {out}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="rheo", description=__doc__.splitlines()[0])
     sub = ap.add_subparsers(dest="command", required=True)
@@ -225,9 +252,22 @@ def build_parser() -> argparse.ArgumentParser:
                    help="skip the FE-versus-DEM report on the bundled reference data")
     d.set_defaults(func=cmd_demo)
 
+    c = sub.add_parser("compare", help="one field of two profiles (e.g. FE and coarse-grained DEM) "
+                       "on one axis, with their differences",
+                       description="Draw one field of two profile CSVs on one axis (the error band "
+                                   "from a <field>_se column) and print the relative L2 error, max "
+                                   "abs difference and log10 rms, the second interpolated onto the "
+                                   "first's grid.")
+    c.add_argument("first", metavar="FE.csv", help="profile CSV, e.g. profile.csv of rheo solve")
+    c.add_argument("second", metavar="CG.csv", help="profile CSV, e.g. cg_profile.csv of rheo cg "
+                   "(the reference of the relative error)")
+    c.add_argument("--field", default="v", help="field to compare (default v)")
+    c.add_argument("--out", metavar="FIG.png", help="figure (default results/compare_<field>.png)")
+    c.set_defaults(func=cmd_compare)
+
     # sub-tools with their own parsers: everything after the word is theirs
     for name, text in (("dem", "DEM (LIGGGHTS) runs of a scene: rheo dem run SCENE.toml ..."),
-                       ("cg", "coarse-grain DEM dumps into profiles: rheo cg DUMP_GLOB ..."),
+                       ("cg", "coarse-grain DEM dumps into profiles: rheo cg RUN_DIR|DUMP_GLOB ..."),
                        ("validate", "fit the models to coarse-grained DEM and report FE vs DEM: "
                                     "rheo validate CG_PROFILE ...")):
         t = sub.add_parser(name, help=text, add_help=False)
@@ -253,7 +293,12 @@ def main(argv=None) -> int:
     from .provenance import set_command
     argv = sys.argv[1:] if argv is None else list(argv)
     set_command(["rheo", *argv])
-    args = build_parser().parse_args(argv)
+    if argv and argv[0] in ("dem", "cg", "validate"):
+        # straight to their own parsers: argparse's REMAINDER would drop a
+        # leading option such as --help
+        args = argparse.Namespace(command=argv[0], rest=argv[1:], func=_delegate(argv[0]))
+    else:
+        args = build_parser().parse_args(argv)
     try:
         return args.func(args)
     except (SceneError, ValueError) as err:

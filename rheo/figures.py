@@ -56,3 +56,33 @@ def rz_field(profile, path, name="v", title=""):
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return Path(path)
+
+
+def compare_figure(profiles, labels, name, path, title=""):
+    """One field of several profiles on one axis against r, each with the band
+    +- its ``<name>_se`` column where it has one (the coarse-grained DEM's
+    standard error); log scale for positive fields that span decades."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import numpy as np
+
+    fig, ax = plt.subplots(figsize=(7, 4.2))
+    for prof, label in zip(profiles, labels):
+        x, y = prof.r * 1e3, prof[name]
+        line, = ax.plot(x, y, label=label)
+        se = prof.fields.get(f"{name}_se")
+        if se is not None and np.isfinite(se).any():
+            ax.fill_between(x, y - se, y + se, color=line.get_color(), alpha=0.25,
+                            label=f"{label} +- standard error")
+    if name in ("v", "g", "I", "gammadot") and all(np.all(p[name] > 0) for p in profiles):
+        ax.set_yscale("log")
+    ax.set_xlabel("r [mm]")
+    ax.set_ylabel(f"{name} [{profiles[0].units[name]}]")
+    ax.set_title(title, fontsize=9)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    Path(path).parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return Path(path)

@@ -189,8 +189,10 @@ def compare(a: Profile, b: Profile, name: str, *, coord: str = "r", mask=None) -
     """Compare field ``name`` of two radial profiles on ``a``'s grid.
 
     ``b`` is linearly interpolated onto ``a``'s grid (where the grids
-    overlap).  Returns the relative L2 error, the max abs error and the
-    points used.  Units must agree.
+    overlap).  Returns the relative L2 error ``|a - b| / |b|``, the max abs
+    error, the rms of ``log10(a / b)`` over the points where both are positive
+    (NaN if none; for fields spanning decades, such as v near the outer wall)
+    and the points used.  Units must agree.
     """
     for p, label in ((a, "first"), (b, "second")):
         if name not in p.fields:
@@ -207,5 +209,8 @@ def compare(a: Profile, b: Profile, name: str, *, coord: str = "r", mask=None) -
     ya = a.fields[name][keep]
     yb = np.interp(xa[keep], xb[order], b.fields[name][order])
     err = ya - yb
+    pos = (ya > 0) & (yb > 0)
+    log_rms = float(np.sqrt(np.mean(np.log10(ya[pos] / yb[pos]) ** 2))) if pos.any() else float("nan")
     return {"rel_l2": float(np.linalg.norm(err) / max(np.linalg.norm(yb), 1e-300)),
-            "max_abs": float(np.max(np.abs(err))), "n": int(keep.sum())}
+            "max_abs": float(np.max(np.abs(err))), "log10_rms": log_rms, "n_positive": int(pos.sum()),
+            "n": int(keep.sum())}

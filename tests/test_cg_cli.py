@@ -1,4 +1,4 @@
-"""``rheo cg``: dumps in, profile.csv/png out, with units, errors and provenance."""
+"""``rheo cg``: dumps in, cg_profile.csv/png out, with units, errors and provenance."""
 import numpy as np
 import pytest
 from scipy.spatial import cKDTree
@@ -54,7 +54,7 @@ def test_cg_writes_profile_with_units_errors_and_provenance(tmp_path, capsys):
     assert rc == 0
     text = capsys.readouterr().out
     assert "mirror walls at r = 0.01 and 0.016" in text and "w-scan" in text
-    prof = Profile.read_csv(out / "profile.csv")
+    prof = Profile.read_csv(out / "cg_profile.csv")
     for name, unit in (("phi", "1"), ("v", "m/s"), ("omega", "rad/s"), ("gammadot", "1/s"),
                        ("p", "Pa"), ("tau", "Pa"), ("mu", "1"), ("I", "1"), ("T", "m^2/s^2"),
                        ("g", "1/s"), ("F", "1")):
@@ -63,7 +63,7 @@ def test_cg_writes_profile_with_units_errors_and_provenance(tmp_path, capsys):
     assert prof.r[0] == pytest.approx(r_in + (r_out - r_in) / 24)
     assert prof.meta["n_snapshots"] == 3 and "rheo cg" in prof.meta["command"]
     assert abs(prof.meta["diagnostics"]["mass_kernel_rel_err"]) < 1e-12
-    assert (out / "profile.png").stat().st_size > 10_000
+    assert (out / "cg_profile.png").stat().st_size > 10_000
     assert (out / "w_scan.csv").exists()
 
 
@@ -72,8 +72,8 @@ def test_cg_rz_grid_and_errors(tmp_path, capsys):
     out = tmp_path / "rz"
     assert cli.cli_cg([str(tmp_path / "snap.*.dump"), "--grid", "rz", "--bins", "6", "--nz", "3",
                        "--walls", "0.010", "0.016", "--out", str(out)]) == 0
-    prof = Profile.read_csv(out / "profile.csv", coords=("r", "z"))
-    assert len(prof.r) == 18 and (out / "profile.png").exists()
+    prof = Profile.read_csv(out / "cg_profile.csv", coords=("r", "z"))
+    assert len(prof.r) == 18 and (out / "cg_profile.png").exists()
     assert cli.cli_cg([str(tmp_path / "nothing.*.dump")]) == 2
     assert "no particle files match" in capsys.readouterr().err
     bad = readers.read_dump(tmp_path / "snap.1000.dump")[0]

@@ -1,4 +1,9 @@
-"""``rheo cg DUMP_GLOB ...``: coarse-grain LIGGGHTS dumps into profile.csv/png.
+"""``rheo cg RUN_DIR|DUMP_GLOB ...``: coarse-grain LIGGGHTS dumps into cg_profile.csv/png.
+
+``RUN_DIR`` is a run directory of ``rheo dem run``: its complete snapshot and
+contact dumps are read, the grain density and diameter come from its scene, the
+shear time from its manifest, and the output directory receives what ``rheo
+validate`` needs (see :mod:`dem.cg.rundir`).
 
 :func:`cli_cg` takes the arguments after ``cg`` and returns an exit code (0
 done, 2 bad usage or data); :func:`add_parser` registers the subcommand on
@@ -14,15 +19,40 @@ from pathlib import Path
 
 import numpy as np
 
-DESCRIPTION = ("Coarse-grain LIGGGHTS 'dump custom' snapshots (and 'dump local' contacts of "
-               "compute pair/gran/local pos id force) into continuum profiles: profile.csv "
-               "(SI units, <name>_se standard errors) and profile.png.")
-WALL_TYPE = 2        # glued wall grains (dem.cell.WALL)
+from dem.cell import WALL        # type of the glued wall grains
+
+DESCRIPTION = ("Coarse-grain a run directory of `rheo dem run`, or LIGGGHTS 'dump custom' "
+               "snapshots (and 'dump local' contacts of compute pair/gran/local pos id force), "
+               "into continuum profiles: cg_profile.csv (SI units, <name>_se standard errors), "
+               "cg_batches.csv and cg_profile.png; `rheo validate OUT` reads the output directory.")
+STRESS_PREFIX = "c_stress"
 
 
 def _add_arguments(p):
-    p.add_argument("dumps", metavar="DUMP_GLOB", help="particle dump files (quote the glob)")
+    p.add_argument("dumps", metavar="RUN_DIR|DUMP_GLOB",
+                   help="run directory of `rheo dem run`, or particle dump files (quote the glob)")
     p.add_argument("--contacts", metavar="GLOB", help="pair contact dumps, matched by timestep")
+    p.add_argument("--scene", metavar="SCENE.toml",
+                   help="with dump files: the scene of the run (grain density and diameter, "
+                        "wall speed and lid pressure for rheo validate)")
+    m = p.add_mutually_exclusive_group()
+    m.add_argument("--density", type=float, metavar="RHO",
+                   help="grain density (kg/m^3): masses of dumps without a mass column, and "
+                        "rho_s of I and F (default: the scene's rho_s)")
+    m.add_argument("--mass-column", metavar="NAME", dest="mass_column",
+                   help="dump column holding the grain masses (kg), if not 'mass'")
+    p.add_argument("--stress-columns", metavar="PREFIX", default=STRESS_PREFIX, dest="stress_columns",
+                   help="per-grain stress columns PREFIX[1] .. PREFIX[6] (xx yy zz xy xz yz, "
+                        f"stress x volume; default {STRESS_PREFIX}, any c_NAME)")
+    p.add_argument("--inner-wall-type", type=int, metavar="T", dest="inner_wall_type",
+                   help="grain type of the inner wall (with --outer-wall-type; default: one type "
+                        f"{WALL} for both walls, split by radius)")
+    p.add_argument("--outer-wall-type", type=int, metavar="T", dest="outer_wall_type",
+                   help="grain type of the outer wall")
+    p.add_argument("--t-min", type=float, metavar="SECONDS", dest="t_min",
+                   help="drop snapshots before this shear time: (step - shear_start_step) dt of "
+                        "a run directory; for dump files, time since the first snapshot (needs --dt)")
+    p.add_argument("--dt", type=float, metavar="SECONDS", help="time step of dump files (for --t-min)")
     p.add_argument("--wall-contacts", metavar="GLOB", dest="wall_contacts",
                    help="wall contact dumps (same 12 columns, x2 = contact point)")
     p.add_argument("--w", type=float, default=1.0, help="kernel width in grain diameters (default 1)")
@@ -30,7 +60,7 @@ def _add_arguments(p):
     p.add_argument("--grid", choices=("radial", "rz", "xyz"), default="radial")
     p.add_argument("--walls", type=float, nargs=2, metavar=("R_IN", "R_OUT"),
                    help="mirror walls (m); default: inner faces of the glued wall grains "
-                        f"(type {WALL_TYPE}), else none")
+                        f"(type {WALL}, or --inner/--outer-wall-type), else none")
     p.add_argument("--bins", type=int, default=40, help="bins in r (or x, y) (default 40)")
     p.add_argument("--nz", type=int, default=10, help="bins in z for rz/xyz grids (default 10)")
     p.add_argument("--z-range", type=float, nargs=2, dest="z_range", metavar=("Z0", "Z1"),
@@ -72,14 +102,33 @@ def _files(pattern, what):
     return sorted(files, key=key)
 
 
-def _read(pattern, kind):
+def _read(pattern, kind, columns=None):
     from dem import readers
     out = {}
     for f in _files(pattern, kind):
         snaps = readers.read_contacts(f) if kind != "particle" else readers.read_dump(f)
         for s in snaps:
-            out.setdefault(s["timestep"], []).append(s)
+            out.setdefault(s["timestep"], []).append(columns(s, f) if columns else s)
     return out
+
+
+def _columns(mass_column, stress_prefix):
+    """Renames a dump's mass and stress columns to the names :func:`dem.cg.data.snapshot` reads."""
+    def rename(s, path):
+        have = ", ".join(k for k in s if isinstance(s[k], np.ndarray) and s[k].ndim == 1)
+        if mass_column:
+            if mass_column not in s:
+                raise ValueError(f"--mass-column {mass_column}: {path} has no such column; present: {have}")
+            s["mass"] = s.pop(mass_column)
+        if stress_prefix != STRESS_PREFIX:
+            names = [f"{stress_prefix}[{i}]" for i in range(1, 7)]
+            if not all(n in s for n in names):
+                raise ValueError(f"--stress-columns {stress_prefix}: {path} lacks {stress_prefix}[1..6]; "
+                                 f"present: {have}")
+            for i, n in enumerate(names, 1):
+                s[f"{STRESS_PREFIX}[{i}]"] = s.pop(n)
+        return s
+    return rename
 
 
 def _merge(tables):
@@ -90,11 +139,17 @@ def _merge(tables):
     return {k: np.concatenate([t[k] for t in tables]) for k in keys}
 
 
-def load_snapshots(dumps, contacts=None, wall_contacts=None):
+def load_snapshots(dumps, contacts=None, wall_contacts=None, density=None, mass_column=None,
+                   stress_columns=STRESS_PREFIX):
     """Snapshots (:class:`dem.cg.data.Snapshot`) from dump globs (or lists of
-    paths), matched by timestep."""
+    paths), matched by timestep.  ``density`` (kg/m^3) gives the masses of dumps
+    without a mass column; ``mass_column`` names the column of the masses and
+    ``stress_columns`` the prefix of the six per-grain stress columns."""
     from .data import snapshot
-    parts = _read(dumps, "particle")
+    rename = None
+    if mass_column or stress_columns != STRESS_PREFIX:
+        rename = _columns(mass_column, stress_columns)
+    parts = _read(dumps, "particle", rename)
     cont = _read(contacts, "contact") if contacts else {}
     wall = _read(wall_contacts, "wall contact") if wall_contacts else {}
     if contacts:
@@ -104,24 +159,26 @@ def load_snapshots(dumps, contacts=None, wall_contacts=None):
     out = []
     for ts in sorted(parts):
         s = snapshot(_merge(parts[ts]), contacts=_merge(cont[ts]) if ts in cont else None,
-                     wall_contacts=_merge(wall[ts]) if ts in wall else None)
+                     wall_contacts=_merge(wall[ts]) if ts in wall else None, density=density)
         s.timestep = ts
         out.append(s)
     return out
 
 
-def wall_faces(snap, wall_type=WALL_TYPE):
-    """Inner faces (m) of the glued wall grains: (R_in, R_out), or None."""
-    if snap.types is None or not np.any(snap.types == wall_type):
+def wall_faces(snap, inner=WALL, outer=WALL):
+    """Inner faces (m) of the glued wall grains, (R_in, R_out), or None: the
+    mean of r + R over the inner wall's grains and of r - R over the outer's.
+    One type for both walls is split at the mid radius of its grains."""
+    if snap.types is None:
         return None
-    X = snap.x[snap.types == wall_type]
-    r = np.hypot(X[:, 0], X[:, 1])
-    R = snap.radius[snap.types == wall_type]
-    cut = 0.5 * (r.min() + r.max())
-    inner, outer = r < cut, r >= cut
-    if not inner.any() or not outer.any():
+    r_all = np.hypot(snap.x[:, 0], snap.x[:, 1])
+    a, b = snap.types == inner, snap.types == outer
+    if inner == outer and a.any():
+        cut = 0.5 * (r_all[a].min() + r_all[a].max())
+        a, b = a & (r_all < cut), b & (r_all >= cut)
+    if not a.any() or not b.any():
         return None
-    return float(np.mean(r[inner] + R[inner])), float(np.mean(r[outer] - R[outer]))
+    return float(np.mean(r_all[a] + snap.radius[a])), float(np.mean(r_all[b] - snap.radius[b]))
 
 
 def run(args) -> int:
@@ -135,9 +192,69 @@ def run(args) -> int:
         return 2
 
 
+def _positive(option, value, unit):
+    if value is not None and not (np.isfinite(value) and value > 0):
+        raise ValueError(f"{option} {value:g}: allowed: a positive number ({unit})")
+
+
+def _source(args):
+    """What the command line names (a run directory, or dumps and a scene), the
+    options checked against it."""
+    from . import rundir
+    for opt, val, unit in (("--density", args.density, "kg/m^3"), ("--dt", args.dt, "s")):
+        _positive(opt, val, unit)
+    if args.t_min is not None and not (np.isfinite(args.t_min) and args.t_min >= 0):
+        raise ValueError(f"--t-min {args.t_min:g}: allowed: a shear time >= 0 (s)")
+    if not re.fullmatch(r"c_\w+", args.stress_columns):
+        raise ValueError(f"--stress-columns {args.stress_columns}: allowed: a compute name c_NAME "
+                         "(columns c_NAME[1] .. c_NAME[6])")
+    if (args.inner_wall_type is None) != (args.outer_wall_type is None):
+        raise ValueError("--inner-wall-type and --outer-wall-type: give both (one type per wall), "
+                         f"or neither (type {WALL} for both, split by radius)")
+    if args.walls and args.inner_wall_type is not None:
+        raise ValueError("--walls R_IN R_OUT and --inner/--outer-wall-type exclude each other")
+    if Path(args.dumps).is_dir():
+        for opt, val in (("--scene", args.scene), ("--contacts", args.contacts), ("--dt", args.dt)):
+            if val is not None:
+                raise ValueError(f"{opt}: not with a run directory ({args.dumps} has its scene, "
+                                 "contact dumps and time step)")
+        return rundir.from_run_dir(args.dumps, args.t_min)
+    if args.t_min is not None and args.dt is None:
+        raise ValueError(f"--t-min {args.t_min:g}: dump files number steps, not seconds: give the "
+                         "time step --dt SECONDS (a run directory records it)")
+    return rundir.Source(args.dumps, args.contacts, Path(args.scene) if args.scene else None,
+                         dt=args.dt)
+
+
+def _walls(args, first):
+    """Mirror walls: --walls, else the faces of the wall grains (or None)."""
+    if args.walls:
+        return tuple(args.walls)
+    if args.inner_wall_type is None:
+        return wall_faces(first)
+    for opt, t in (("--inner-wall-type", args.inner_wall_type), ("--outer-wall-type", args.outer_wall_type)):
+        if first.types is None or not np.any(first.types == t):
+            found = "none" if first.types is None else ", ".join(map(str, np.unique(first.types)))
+            raise ValueError(f"{opt} {t}: no grains of type {t} in the first snapshot; types present: {found}")
+    return wall_faces(first, args.inner_wall_type, args.outer_wall_type)
+
+
 def _run(args) -> int:
-    from . import average, coords as C, diagnostics
-    snaps = load_snapshots(args.dumps, args.contacts, args.wall_contacts)
+    from . import average, coords as C, diagnostics, rundir
+    src = _source(args)
+    sc = src.scene
+    rho = args.density or (sc.material.rho_s if sc is not None else None)
+    snaps = load_snapshots(src.dumps, src.contacts, args.wall_contacts, density=rho,
+                           mass_column=args.mass_column, stress_columns=args.stress_columns)
+    if src.dt is not None and src.shear_start is None:       # dump files: t = 0 at the first
+        src.shear_start = snaps[0].timestep
+    if args.t_min is not None:
+        times = [src.t_shear(s.timestep) for s in snaps]
+        if max(times) < args.t_min:
+            raise rundir.no_snapshot_after(args.t_min, times)
+        snaps = [s for s, t in zip(snaps, times) if t >= args.t_min]
+    if src.run_dir is not None and src.contacts:
+        snaps = rundir.with_base_and_lid(src, snaps)
     first = snaps[0]
     include = None
     if args.types:
@@ -145,7 +262,7 @@ def _run(args) -> int:
         if first.types is None:
             raise ValueError("--types needs a 'type' column in the dumps")
         include = lambda s: np.isin(s.types, types)  # noqa: E731
-    walls = tuple(args.walls) if args.walls else wall_faces(first)
+    walls = _walls(args, first)
     r = np.hypot(first.x[:, 0], first.x[:, 1])
     if walls is None:
         lo, hi = float(r.min()), float(r.max())
@@ -155,7 +272,10 @@ def _run(args) -> int:
         lo, hi = walls
         wl = walls
         print(f"mirror walls at r = {lo:.6g} and {hi:.6g} m")
-    d = float(np.mean(2 * first.radius if include is None else 2 * first.radius[include(first)]))
+    if sc is not None:
+        d = sc.material.d
+    else:
+        d = float(np.mean(2 * first.radius if include is None else 2 * first.radius[include(first)]))
     w = args.w * d
     if args.grid == "radial":
         co = C.Radial(np.linspace(lo, hi, args.bins + 1), walls=wl, z_range=args.z_range, mode=args.mode)
@@ -172,23 +292,36 @@ def _run(args) -> int:
                     np.linspace(z0, z1, args.nz + 1)), walls=((None, None), (None, None), (z0, z1)),
                    mode="point")
     kw = dict(cutoff=args.cutoff, fluctuation=args.fluctuation, contact_method=args.contact_method,
-              n_batches=args.batches, include=include)
+              n_batches=args.batches, include=include, rho_s=rho)
     if first.contacts is None and args.contact_method != "point":
         kw["contact_method"] = "none"
         print("no contact dumps: stresses are kinetic only (pass --contacts)")
-    prof = average.coarse_grain(snaps, co, w, meta={"dumps": args.dumps, "contacts": args.contacts,
-                                                     "w_over_d": args.w}, **kw)
     out = Path(args.out)
-    prof.to_csv(out / "profile.csv")
+    meta = {"dumps": args.dumps if src.run_dir is None else "snap/snap.*.dump.gz",
+            "contacts": args.contacts if src.run_dir is None else "contacts/contacts.*.dump.gz",
+            "w_over_d": args.w, "t_min_s": args.t_min,
+            **rundir.context(src, out, walls, [s.timestep for s in snaps], args.batches)}
+    for note in src.notes:
+        print(note)
+    batches = []
+    prof = average.coarse_grain(snaps, co, w, meta=meta, batches_out=batches,
+                                d=d if sc is not None else None, **kw)
+    prof.to_csv(out / "cg_profile.csv")
+    rundir.write_context(src, out)
     if args.grid == "radial":
+        if batches:
+            average.batches_profile(prof, batches).to_csv(out / "cg_batches.csv")
         keep = [f for f in ("phi", "v", "omega", "gammadot", "p", "tau", "mu", "I", "T", "g", "F")
                 if f in prof.fields]
-        prof.plot(out / "profile.png", fields=keep, title=f"coarse-grained DEM, w = {args.w:g} d")
+        prof.plot(out / "cg_profile.png", fields=keep, title=f"coarse-grained DEM, w = {args.w:g} d")
     else:
-        _plot_map(prof, out / "profile.png", co)
+        _plot_map(prof, out / "cg_profile.png", co)
     diag = prof.meta.get("diagnostics", {})
     print(f"{len(snaps)} snapshot(s), {prof.meta['grains_per_snapshot']:.0f} grains, "
-          f"{prof.meta['contacts_per_snapshot']:.0f} contacts per snapshot -> {out / 'profile.csv'}")
+          f"{prof.meta['contacts_per_snapshot']:.0f} contacts per snapshot -> {out / 'cg_profile.csv'}")
+    if "torque_in_mean" in meta:
+        print(f"  inner-wall torque over the snapshots: {meta['torque_in_mean']:.4g} "
+              f"+- {meta['torque_in_se']:.2g} N m")
     for k, v in diag.items():
         print(f"  {k}: {v:.6g}" if isinstance(v, float) else f"  {k}: {v}")
     if args.grid == "radial" and not args.no_w_scan:
