@@ -21,7 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .provenance import atomic_write_text, command, versions
+from .provenance import atomic_write_text, command, commit, versions
 
 #: SI units of the field names used across the project.
 UNITS = {
@@ -75,6 +75,7 @@ class Profile:
         self.fields = {k: np.asarray(v, float) for k, v in self.fields.items()}
         self.meta.setdefault("command", command())
         self.meta.setdefault("versions", versions())
+        self.meta.setdefault("commit", commit())
 
     def __getitem__(self, name: str) -> np.ndarray:
         if name in self.coords:

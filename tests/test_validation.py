@@ -40,13 +40,15 @@ def synthetic(noise=0.02, n_batches=10, seed=0, bc="zero"):
     exact["T"] = bocquet_sqrt_T(d, **TRUE_BOCQ) ** 2
     exact.update(p=np.full(d.r.size, P), phi=np.full(d.r.size, 0.6))
     exact["tau"] = exact["mu"] * P
+    exact["sigma_rt"] = -exact["tau"]           # simple shear: sqrt(J2) = |sigma_rt|
+    keys = (*vdata.REQUIRED, "sigma_rt")
     rng = np.random.default_rng(seed)
     batches = []
     for _ in range(n_batches):
         b = {k: v * (1 + noise * rng.standard_normal(v.size)) if k in ("g", "I", "T", "v", "gammadot") else v.copy()
-             for k, v in exact.items() if k in vdata.REQUIRED}
+             for k, v in exact.items() if k in keys}
         batches.append(b)
-    mean = {k: np.mean([b[k] for b in batches], axis=0) for k in vdata.REQUIRED}
+    mean = {k: np.mean([b[k] for b in batches], axis=0) for k in keys}
     se = {f"{k}_se": np.std([b[k] for b in batches], axis=0, ddof=1) / np.sqrt(n_batches) for k in vdata.REQUIRED}
     prof = Profile({"r": d.r}, {**mean, **se})
     out = CGData("synthetic", prof, 0.05, R_IN, R_OUT, D, RHO, batches=batches)
@@ -124,17 +126,22 @@ def test_far_start_converges_or_fails_loudly(syn):
 
 
 def test_log_objective_on_dem_runs_b_onto_its_bound():
-    """Recorded finding: on the DEM data, a log objective trades the peak for
-    the tail and drives b to its bound (reported as a FitError); the linear
-    objective (the seed's) gives an interior optimum with A near the seed's
-    0.40 and mu_i near the torque-balance value."""
+    """Recorded findings on the DEM data (corrected stresses, |sigma_rt|/p):
+    a log objective trades the peak for the tail and drives b to its bound
+    (a FitError); the linear objective (the seed's) gives an interior optimum
+    with A near the seed's 0.40, but a free mu_i lands well above the
+    momentum balance (the model bends mu_i to match the shape of g), which is
+    why validate holds mu_i at the measured value by default."""
     data = vdata.load(U054)
     mask = vdata.torque_region(data)
     with pytest.raises(FitError, match="bound of b"):
-        fits.fit_cooperative(data, mask, 0.253, objective="log")
-    f = fits.fit_cooperative(data, mask, 0.253)
-    assert 0.3 < f.values["A"] < 0.6
-    assert f.values["mu_i"] == pytest.approx(fits.measured_mu_i(data, mask), rel=0.05)
+        fits.fit_cooperative(data, mask, 0.23, objective="log")
+    f = fits.fit_cooperative(data, mask, 0.23)
+    assert 0.3 < f.values["A"] < 0.7
+    assert f.values["mu_i"] > 1.05 * fits.measured_mu_i(data, mask)
+    held = fits.fit_cooperative(data, mask, 0.23, mu_i="measured")
+    assert held.params["mu_i"] == pytest.approx(fits.measured_mu_i(data, mask), rel=1e-12)
+    assert "mu_i" not in held.names
 
 
 def test_pipeline_and_report(tmp_path, syn):

@@ -44,6 +44,18 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--fluidity-bc", choices=("zero", "zero_flux"), default="zero", dest="fluidity_bc",
                    help="fluidity at the walls (default zero, the seed's)")
     p.add_argument("--no-joint", action="store_true", help="skip the joint fit across speeds")
+    p.add_argument("--stress", choices=("rt", "J2"), default="rt",
+                   help="shear stress of the fits: |sigma_rt| (default; the torque balance the 1D "
+                        "models solve) or sqrt(J2) (docs/validation.md)")
+    p.add_argument("--predict", metavar="CG_DIR", default=None,
+                   help="a collected DEM data set kept out of the fits (cg_profile.csv, "
+                        "history.csv, scene.toml): predict it with every fit, from its measured "
+                        "torque and with its wall speed imposed (writes transfer.md/csv/png)")
+    p.add_argument("--mu-i", choices=("measured", "fit"), default="measured", dest="mu_i",
+                   help="nonlocal fits: hold mu_i at each data set's momentum balance (default) "
+                        "or fit it")
+    p.add_argument("--previous", metavar="PARAMS.csv", default=None,
+                   help="an earlier report's params.csv, shown beside the new values")
     p.add_argument("--U", type=float, nargs="+", default=None,
                    help="wall speed of each profile (m/s), overriding their metadata")
     return p
@@ -60,16 +72,32 @@ def cli_validate(argv=None) -> int:
     if args.bootstrap < 0:
         print(f"rheo validate: error: --bootstrap {args.bootstrap}: allowed >= 0", file=sys.stderr)
         return 2
+    if args.previous is not None and not Path(args.previous).is_file():
+        print(f"rheo validate: error: --previous {args.previous}: no such file", file=sys.stderr)
+        return 2
     t0 = time.perf_counter()
     try:
-        datasets = [vdata.load(p, U=None if args.U is None else args.U[i]) for i, p in enumerate(args.profiles)]
+        datasets = [vdata.load(p, U=None if args.U is None else args.U[i], stress=args.stress)
+                    for i, p in enumerate(args.profiles)]
         names = [d.name for d in datasets]
         if len(set(names)) != len(names):
             raise DataError(f"data set names repeat ({', '.join(names)}); give distinct profiles")
+        cell = None
+        if args.predict is not None:                 # checked before any fit runs
+            from . import transfer
+            cell = transfer.cell_from(args.predict, stress=args.stress)
+            if cell.data.name in names:
+                raise DataError(f"--predict {args.predict}: {cell.data.name} is also fitted; "
+                                "a transfer test needs a data set kept out of the fits")
         val = validate(datasets, args.models, region=args.region, objective=args.objective,
                        n_boot=args.bootstrap, joint=not args.no_joint, mu_s=args.mu_s,
-                       fluidity_bc=args.fluidity_bc, log=lambda s: print(s, flush=True))
-        out = report.write(val, args.out)
+                       fluidity_bc=args.fluidity_bc, mu_i=args.mu_i,
+                       log=lambda s: print(s, flush=True))
+        out = report.write(val, args.out, previous=args.previous)
+        if cell is not None:
+            preds = transfer.predict_all(val, cell, log=lambda s: print(s, flush=True))
+            transfer.write(preds, cell, out)
+            print(f"transfer test written to {out}/transfer.md")
     except (DataError, FitError, ValueError) as err:
         print(f"rheo validate: error: {err}", file=sys.stderr)
         return 2

@@ -24,8 +24,38 @@ REQUIRED = {"phi": "1", "v": "m/s", "gammadot": "1/s", "T": "m^2/s^2", "p": "Pa"
             "tau": "Pa", "mu": "1", "I": "1", "g": "1/s"}
 
 
+#: stress measures the fits can use as the model's shear stress (docs/validation.md)
+STRESS_MEASURES = ("rt", "J2")
+
+
 class DataError(ValueError):
     """Coarse-grained input that cannot be fitted."""
+
+
+def shear_view(fields: dict, measure: str = "rt") -> dict:
+    """The fields with ``tau``, ``mu`` and ``g`` in the chosen stress measure.
+
+    ``rt`` (the default): ``tau = |sigma_rt|``, the shear stress the 1D
+    Couette models balance (their mu(r) = mu_i r_in^2/r^2 is the torque
+    balance of sigma_rt); ``J2``: ``tau = sqrt(J2)``, as coarse-grained, which
+    also holds the normal-stress differences (5-10 % more in the reference
+    cell).  The coarse-grained originals stay as ``tau_J2``, ``mu_J2``, ``g_J2``.
+    """
+    if measure not in STRESS_MEASURES:
+        raise DataError(f"stress measure = {measure!r}: allowed {', '.join(STRESS_MEASURES)}")
+    out = dict(fields)
+    for k in ("tau", "mu", "g"):
+        if k in fields and f"{k}_J2" not in fields:
+            out[f"{k}_J2"] = fields[k]
+    if measure == "rt":
+        if "sigma_rt" not in fields:
+            raise DataError("stress measure 'rt' needs the column sigma_rt (rheo cg writes it); "
+                            "use --stress J2 for a profile without it")
+        tau = np.abs(fields["sigma_rt"])
+        out["tau"] = tau
+        out["mu"] = tau / fields["p"]
+        out["g"] = np.abs(fields["gammadot"]) / out["mu"]
+    return out
 
 
 @dataclass
@@ -91,10 +121,11 @@ def check_profile(prof: Profile, where: str) -> None:
             raise DataError(f"{where}: column {k!r} has non-finite values")
 
 
-def load(path, U: float | None = None, name: str | None = None) -> CGData:
+def load(path, U: float | None = None, name: str | None = None, stress: str = "rt") -> CGData:
     """Load ``cg_profile.csv`` (and ``cg_batches.csv`` beside it, if any).
 
-    U overrides the wall speed of the metadata / scene.
+    U overrides the wall speed of the metadata / scene; ``stress`` picks the
+    shear-stress measure of ``tau``, ``mu`` and ``g`` (:func:`shear_view`).
     """
     path = Path(path)
     if path.is_dir():
@@ -106,6 +137,12 @@ def load(path, U: float | None = None, name: str | None = None) -> CGData:
     except (ProfileError, ValueError) as err:
         raise DataError(f"{path}: not a profile CSV ({err})") from None
     check_profile(prof, str(path))
+    try:
+        view = shear_view(prof.fields, stress)
+    except DataError as err:
+        raise DataError(f"{path}: {err}") from None
+    units = {**prof.units, **{f"{k}_J2": prof.units[k] for k in ("tau", "mu", "g")}}
+    prof = Profile(prof.coords, view, units=units, meta={**prof.meta, "stress_measure": stress})
     meta = prof.meta
     ctx = {"U": meta.get("U"), "r_in": meta.get("r_in"), "r_out": meta.get("r_out"),
            "d": meta.get("d"), "rho_s": meta.get("rho_s"), "name": meta.get("run") or meta.get("scene")}
@@ -128,18 +165,19 @@ def load(path, U: float | None = None, name: str | None = None) -> CGData:
                   float(ctx["r_out"]), float(ctx["d"]), float(ctx["rho_s"]), path)
     bpath = path.parent / "cg_batches.csv"
     if bpath.exists():
-        data.batches = _batches(bpath, prof)
+        data.batches = _batches(bpath, prof, stress)
     return data
 
 
-def _batches(path: Path, prof: Profile) -> list:
+def _batches(path: Path, prof: Profile, stress: str) -> list:
     flat = Profile.read_csv(path, coords=("batch", "r"))
     out = []
     for b in np.unique(flat["batch"]):
         sel = flat["batch"] == b
         if not np.allclose(flat["r"][sel], prof.r, rtol=1e-9, atol=0):
             raise DataError(f"{path}: batch {int(b)} is on another radial grid than the profile")
-        out.append({k: flat[k][sel] for k in REQUIRED})
+        view = shear_view({k: flat[k][sel] for k in flat.fields}, stress)
+        out.append({k: view[k] for k in REQUIRED})
     return out
 
 

@@ -30,6 +30,8 @@ from .fitting import Fit, FitError, attach_bootstrap, bootstrap, fit
 from .models import NonlocalModel, bocquet_sqrt_T, local_fields
 
 OBJECTIVES = ("log", "linear")
+MEASURED = "measured"     # mu_i held at the data's momentum balance (fit_nonlocal, mu_i=...)
+MU_I_MODES = ("measured", "fit")
 TINY = 1e-300
 
 
@@ -115,12 +117,18 @@ def _nonlocal_fit(data, mask, model, names, x0, lo, hi, fixed, target_name, obje
                   fluidity_bc, n_boot, cells=200):
     _check_objective(objective)
     p = mean_pressure(data, mask)
+    # mu_i = "measured": held at the momentum balance of the data (and of each
+    # bootstrap replicate, so that its error reaches the other parameters)
+    measured = fixed.get("mu_i") == MEASURED
+    if measured:
+        fixed = {**fixed, "mu_i": measured_mu_i(data, mask)}
     nl = NonlocalModel(data, model, p, fluidity_bc=fluidity_bc, cells=cells, **fixed)
     failures = []
+    held = {"mu_i": fixed["mu_i"]} if "mu_i" in fixed else {}
 
-    def predict(x):
+    def predict(x, held=held):
         try:
-            vals = nl.solve(**dict(zip(names, x)))[mask]
+            vals = nl.solve(**held, **dict(zip(names, x)))[mask]
         except SolverError as err:           # e.g. gradient-expansion Newton at a bad trial point
             failures.append(str(err)[:200])
             return np.full(int(mask.sum()), np.nan)
@@ -128,9 +136,9 @@ def _nonlocal_fit(data, mask, model, names, x0, lo, hi, fixed, target_name, obje
             return np.full(int(mask.sum()), np.nan)
         return vals
 
-    def make_residual(target):
+    def make_residual(target, held=held):
         def res(x):
-            vals = predict(x)
+            vals = predict(x, held)
             if not np.all(np.isfinite(vals)):        # push the trust region back
                 return np.full(vals.size, 1e3)
             return _residual(vals, target, objective)
@@ -143,8 +151,9 @@ def _nonlocal_fit(data, mask, model, names, x0, lo, hi, fixed, target_name, obje
     f.extra["region"] = (float(data.r[mask][0]), float(data.r[mask][-1]))
     if n_boot and data.batches:
         def refit(w):
-            return fit(model, make_residual(data.resampled(w)[target_name][mask]), f.x,
-                       lo, hi, names)
+            rd = data.resampled(w)
+            h = {"mu_i": measured_mu_i(rd, mask)} if measured else held
+            return fit(model, make_residual(rd[target_name][mask], h), f.x, lo, hi, names)
         attach_bootstrap(f, bootstrap(refit, len(data.batches), n_boot))
     f.extra["fields"] = nl.fields(**{k: v for k, v in f.params.items() if k in nl.fe.c})
     return f
@@ -194,6 +203,8 @@ def fit_nonlocal(data: CGData, mask, model: str, mu_s: float, *, objective="line
     expansion: I), mu_s fixed; any other parameter given in ``fixed`` (e.g.
     b = 1.5) is held too."""
     spec = _NONLOCAL[model]
+    if fixed.get("mu_i") == "fit":
+        fixed = {k: v for k, v in fixed.items() if k != "mu_i"}
     names = [n for n in spec if n not in fixed]
     mu_i0 = max(measured_mu_i(data, mask), mu_s + 0.02)
     start = [mu_i0 if n == "mu_i" else spec[n][0] for n in names]
@@ -228,27 +239,38 @@ def cost_profile(data: CGData, mask, model: str, mu_s: float, name: str, values,
 
 
 def fit_joint_cooperative(datasets, masks, mu_s: float, *, objective="linear", fluidity_bc="zero",
-                          x0=None) -> Fit:
-    """One (A, b) for every wall speed, with a mu_i per speed."""
+                          x0=None, mu_i="fit") -> Fit:
+    """One (A, b) for every wall speed, with a mu_i per speed (fitted, or
+    ``mu_i="measured"``: each held at its data's momentum balance)."""
     _check_objective(objective)
+    if mu_i not in MU_I_MODES:
+        raise ValueError(f"mu_i = {mu_i!r}: allowed {', '.join(MU_I_MODES)}")
     models = [NonlocalModel(d, "cooperative", mean_pressure(d, m), fluidity_bc=fluidity_bc, mu_s=mu_s)
               for d, m in zip(datasets, masks)]
     targets = [d["g"][m] for d, m in zip(datasets, masks)]
-    names = ["A", "b"] + [f"mu_i[{d.name}]" for d in datasets]
+    meas = [measured_mu_i(d, m) for d, m in zip(datasets, masks)]
+    k = len(datasets)
+    free = mu_i == "fit"
+    names = ["A", "b"] + ([f"mu_i[{d.name}]" for d in datasets] if free else [])
+
+    def mus(x):
+        return x[2:2 + k] if free else meas
 
     def res(x):
         out = []
-        for k, (nl, m, t) in enumerate(zip(models, masks, targets)):
-            out.append(_residual(nl.solve(A=x[0], b=x[1], mu_i=x[2 + k])[m], t, objective))
+        for nl, m, t, mi in zip(models, masks, targets, mus(x)):
+            out.append(_residual(nl.solve(A=x[0], b=x[1], mu_i=mi)[m], t, objective))
         return np.concatenate(out)
 
-    mu0 = [max(measured_mu_i(d, m), mu_s + 0.02) for d, m in zip(datasets, masks)]
-    x0 = x0 if x0 is not None else [0.5, 1.0, *mu0]
-    k = len(datasets)
-    f = fit("cooperative (joint)", res, x0, [0.02, 0.01] + [mu_s + 1e-4] * k,
-            [5.0, 100.0] + [2.0] * k, names, fixed={"mu_s": mu_s, "fluidity_bc": fluidity_bc})
-    f.extra["fields"] = {d.name: nl.fields(A=f.x[0], b=f.x[1], mu_i=f.x[2 + i])
-                         for i, (d, nl) in enumerate(zip(datasets, models))}
+    mu0 = [max(v, mu_s + 0.02) for v in meas]
+    x0 = x0 if x0 is not None else [0.5, 1.0, *(mu0 if free else [])]
+    fixed = {"mu_s": mu_s, "fluidity_bc": fluidity_bc}
+    if not free:
+        fixed.update({f"mu_i[{d.name}]": v for d, v in zip(datasets, meas)})
+    f = fit("cooperative (joint)", res, x0, [0.02, 0.01] + [mu_s + 1e-4] * (k if free else 0),
+            [5.0, 100.0] + [2.0] * (k if free else 0), names, fixed=fixed)
+    f.extra["fields"] = {d.name: nl.fields(A=f.x[0], b=f.x[1], mu_i=mi)
+                         for d, nl, mi in zip(datasets, models, mus(f.x))}
     f.extra["objective"] = objective
     return f
 

@@ -88,7 +88,7 @@ def param_rows(val) -> list:
         j = val.joint
         row = {k: "" for k in rows[0]}
         row.update({"data": "joint (all speeds)", "coop b [1]": _fmt(j, "b"), "coop A [1]": _fmt(j, "A"),
-                    "coop mu_i [1]": "; ".join(f"{n[5:-1]}: {x:.4f}" for n, x in zip(j.names, j.x)
+                    "coop mu_i [1]": "; ".join(f"{n[5:-1]}: {x:.4f}" for n, x in j.params.items()
                                                if n.startswith("mu_i"))})
         rows.append(row)
     return rows
@@ -126,6 +126,23 @@ def _md(rows) -> str:
     lines = ["| " + " | ".join(keys) + " |", "|" + "---|" * len(keys)]
     lines += ["| " + " | ".join(str(r[k]) for k in keys) + " |" for r in rows]
     return "\n".join(lines)
+
+
+def previous_rows(prow, previous) -> list:
+    """The parameter table with each value beside the one of an earlier report
+    (its ``params.csv``): cells ``now (was: before)``; central values only."""
+    with open(previous) as fh:
+        old = {r["data"]: r for r in csv.DictReader(line for line in fh if not line.startswith("#"))}
+
+    def central(cell):
+        return str(cell).split(" [")[0].split(" +-")[0].strip()
+
+    rows = []
+    for row in prow:
+        was = old.get(row["data"], {})
+        rows.append({k: (v if k in ("data", "U [m/s]") or k not in was
+                         else f"{central(v)} (was {central(was[k])})") for k, v in row.items()})
+    return rows
 
 
 def seed_rows(val) -> list:
@@ -406,7 +423,8 @@ def fitted_scene(r, model) -> str:
 
 
 # ------------------------------------------------------------------ write
-def write(val, out) -> Path:
+def write(val, out, previous=None) -> Path:
+    """The report in ``out``; ``previous``: an earlier report's params.csv, shown beside."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     head = _header(val)
@@ -438,7 +456,9 @@ def write(val, out) -> Path:
         "## Parameters (cf. the seed's Table 7.1)", "", _md(prow), "",
         "The seed's Table 7.1 at the same speeds, for comparison (its cell: r_in = 16 mm, gap 7.7 mm, "
         "nearly monodisperse grains; mu_s = 0.26 for every model):", "",
-        _md(seeds) if seeds else "(no seed values at these speeds)", "",
+        _md(seeds) if seeds else "(no seed values at these speeds)", ""] + ([
+        f"## Parameters now and in the previous report ({Path(previous).name})", "",
+        _md(previous_rows(prow, previous)), ""] if previous else []) + [
         "## Errors in the fitted region", "", _md(mrow) if mrow else "(none)", "",
         "## Which model agrees where", ""] + findings(val) + [
         "", "## Parameter correlations (Jacobian)", ""] + correlations(val) + [

@@ -80,7 +80,8 @@ def metrics(v_model, v_dem, mask, target=None) -> dict:
 
 def _nonlocal_with_fallback(res: SpeedResult, model: str, mu_s: float, b_held, opts) -> None:
     d, m = res.data, res.mask
-    kw = {"objective": opts["objective"], "fluidity_bc": opts["fluidity_bc"], "n_boot": opts["n_boot"]}
+    kw = {"objective": opts["objective"], "fluidity_bc": opts["fluidity_bc"], "n_boot": opts["n_boot"],
+          "mu_i": opts["mu_i"]}
     try:
         f = fits.fit_nonlocal(d, m, model, mu_s, **kw)
     except FitError as err:
@@ -88,7 +89,8 @@ def _nonlocal_with_fallback(res: SpeedResult, model: str, mu_s: float, b_held, o
         if b_value is None or "bound of b" not in str(err):
             raise
         prof = fits.cost_profile(d, m, model, mu_s, "b", np.geomspace(0.03, 10, 7),
-                                 objective=opts["objective"], fluidity_bc=opts["fluidity_bc"])
+                                 objective=opts["objective"], fluidity_bc=opts["fluidity_bc"],
+                                 mu_i=opts["mu_i"])
         f = fits.fit_nonlocal(d, m, model, mu_s, b=b_value, **kw)
         f.extra["b_profile"] = prof
         rms = [c for _, c in prof if np.isfinite(c)]
@@ -104,15 +106,21 @@ def _nonlocal_with_fallback(res: SpeedResult, model: str, mu_s: float, b_held, o
 
 
 def validate(datasets, models=MODELS, *, region=None, objective="linear", n_boot=50,
-             joint=True, mu_s=None, fluidity_bc="zero", log=print) -> Validation:
-    """Fit and compare; ``log`` receives one progress line per step."""
+             joint=True, mu_s=None, fluidity_bc="zero", mu_i="measured", log=print) -> Validation:
+    """Fit and compare; ``log`` receives one progress line per step.
+
+    ``mu_i="measured"`` (default) holds the wall stress ratio of the nonlocal
+    fits at each data set's momentum balance (its error reaches the other
+    parameters through the bootstrap); ``"fit"`` fits it too."""
     unknown = [m for m in models if m not in MODELS]
     if unknown:
         raise ValueError(f"models {unknown}: allowed {', '.join(MODELS)}")
+    if mu_i not in fits.MU_I_MODES:
+        raise ValueError(f"mu_i = {mu_i!r}: allowed {', '.join(fits.MU_I_MODES)}")
     if not datasets:
         raise ValueError("no data sets given")
     opts = {"models": list(models), "region": region or "auto", "objective": objective,
-            "n_boot": n_boot, "fluidity_bc": fluidity_bc}
+            "n_boot": n_boot, "fluidity_bc": fluidity_bc, "mu_i": mu_i}
     results = []
     for d in datasets:
         mask = region_mask(d, region)
@@ -172,7 +180,8 @@ def validate(datasets, models=MODELS, *, region=None, objective="linear", n_boot
     if joint and "cooperative" in models and len(datasets) > 1:
         try:
             out.joint = fits.fit_joint_cooperative([r.data for r in results], [r.mask for r in results],
-                                                   mu_s, objective=objective, fluidity_bc=fluidity_bc)
+                                                   mu_s, objective=objective, fluidity_bc=fluidity_bc,
+                                                   mu_i=mu_i)
             for r in results:
                 pred = out.joint.extra["fields"][r.data.name]
                 out.joint_metrics[r.data.name] = metrics(pred["v"], r.data["v"], r.mask,

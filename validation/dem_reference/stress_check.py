@@ -1,6 +1,11 @@
 """Coarse-grained stresses of the DEM data sets against the wall loads.
 
     .venv/bin/python validation/dem_reference/stress_check.py [DATA_DIR ...]
+    .venv/bin/python validation/dem_reference/stress_check.py runs/transfer/transfer_U080
+
+(the second: the whole steady window of the transfer run, 35 snapshots, as
+committed in ``stress_check/transfer_U080_run*``; summary.csv holds the
+data sets of the last call, so run the default first)
 
 For each data set (a directory with scene.toml, manifest.json, history.csv,
 snap/ and contacts/: the committed reference sets by default) it coarse-grains
@@ -31,6 +36,7 @@ import numpy as np
 
 from dem.cg import Gaussian, Radial, coarse_grain, coords as cgcoords
 from dem.cg.cli import load_snapshots
+from dem.run import read_history
 from rheo import scene as scenes
 from rheo.profile import Profile
 from rheo.provenance import atomic_write_text, header_lines
@@ -39,7 +45,7 @@ from validation import balance
 HERE = Path(__file__).parent
 OUT = HERE / "stress_check"
 DEFAULT = [HERE / "reference" / n for n in ("reference_U017", "reference_U054", "reference_U170",
-                                             "second_U100")]
+                                             "second_U100")] + [HERE / "transfer" / "transfer_U080"]
 
 
 def _old(prof_fn):
@@ -61,20 +67,24 @@ def check(path: Path) -> dict:
     from dem.planes import lid_force_at, with_base_and_lid
     sc = scenes.load(path / "scene.toml")
     man = json.loads((path / "manifest.json").read_text())
-    hist = _history(path)
+    hist = read_history(path)
     geo, d, rho_s = sc.geometry, sc.material.d, sc.material.rho_s
     kn = parse_dem(sc).kn
     raw = load_snapshots(sorted(str(p) for p in (path / "snap").glob("snap.*.dump*")),
                          sorted(str(p) for p in (path / "contacts").glob("contacts.*.dump*")))
-    snaps = [with_base_and_lid(s, kn, lid_force_at(hist, s.timestep)) for s in raw]
     t_steady = (man.get("steady_state") or {}).get("t_steady") or 0.0
     t0 = max(t_steady, 0.1)
+    dt, start = man["config"]["dt"], man["schedule"]["shear_start_step"]
+    raw = [s for s in raw if (s.timestep - start) * dt >= t0]          # the steady window
+    snaps = [with_base_and_lid(s, kn, lid_force_at(hist, s.timestep)) for s in raw]
     # the servo lid force fluctuates by ~10 %: compare with it at the snapshots' steps,
     # per bed area (the virial sum f_z b_z of a snapshot is its lid force times H)
     A_bed = math.pi * (geo.r_out ** 2 - geo.r_in ** 2)
     p_window, p_window_se = balance.lid_pressure(hist, t0, A_bed)
     p_lid = float(np.mean([lid_force_at(hist, s.timestep) for s in raw])) / A_bed
-    res = {"name": path.name, "U": sc.loading.U[0], "n_snapshots": len(snaps), "p_lid": p_lid,
+    # a run directory outside the committed data (all its snapshots): its own name
+    name = path.name if HERE in path.resolve().parents else f"{path.name}_run"
+    res = {"name": name, "U": sc.loading.U[0], "n_snapshots": len(snaps), "p_lid": p_lid,
            "p_lid_window": p_window, "p_lid_window_se": p_window_se}
     profs = {}
     for tag, w in (("d", d), ("d/2", d / 2), ("d/4", d / 4)):
@@ -120,18 +130,9 @@ def check(path: Path) -> dict:
     res["tau_J2_over_rt_bulk"] = float(np.median(new["tau"][mid] / new["tau_rt"][mid]))
     res["N1_over_p_bulk"] = float(np.median(new["N1"][mid] / new["p"][mid]))
     res["N2_over_p_bulk"] = float(np.median(new["N2"][mid] / new["p"][mid]))
-    _figure(path.name, rows, profs, res, x)
-    _write_rows(path.name, rows)
+    _figure(name, rows, profs, res, x)
+    _write_rows(name, rows)
     return res
-
-
-def _history(path):
-    import csv
-    with open(path / "history.csv") as fh:
-        rows = list(csv.DictReader(fh))
-    rows = [r for r in rows if r["phase"] == "shear"]
-    return {k: np.array([float(r[k]) for r in rows])
-            for k in ("step", "t_shear", "plate_force", "torque_in")}
 
 
 def _write_rows(name, rows):
@@ -174,9 +175,16 @@ def _figure(name, rows, profs, res, x):
 
 
 def main(argv):
+    import csv
     paths = [Path(a) for a in argv] or DEFAULT
-    results = [check(p) for p in paths]
-    keys = list(results[0])
+    new = {r["name"]: r for r in (check(p) for p in paths)}
+    old = {}
+    if (OUT / "summary.csv").exists():            # keep the rows of other data sets
+        with open(OUT / "summary.csv") as fh:
+            for row in csv.DictReader(line for line in fh if not line.startswith("#")):
+                old[row["name"]] = {k: (v if k == "name" else float(v)) for k, v in row.items()}
+    results = list({**old, **new}.values())
+    keys = list(next(iter(new.values())))
     lines = header_lines({"what": "CG stresses against wall loads (stress_check.py)",
                           "units": "T in N m, H and L in m, p in Pa, other columns 1"})
     lines.append(",".join(keys))
@@ -187,7 +195,7 @@ def main(argv):
     md += ["| " + " | ".join(f"{r[k]:.4g}" if isinstance(r[k], float) else str(r[k]) for k in keys)
            + " |" for r in results]
     atomic_write_text(OUT / "summary.md", "\n".join(md) + "\n")
-    for r in results:
+    for r in new.values():
         print(json.dumps(r, indent=None, default=float))
 
 

@@ -1,6 +1,6 @@
 """Collect the committed subset of a finished reference run.
 
-    .venv/bin/python validation/dem_reference/reference/collect.py NAME [RUNS_DIR]
+    .venv/bin/python validation/dem_reference/reference/collect.py NAME [RUNS_DIR] [--into DIR]
 
 Copies, from runs/reference/NAME/ into validation/dem_reference/reference/NAME/:
 the scene, the generated inputs, the manifest, the thermo history
@@ -12,7 +12,13 @@ grid columns batch and r), from which validation bootstraps over snapshots.
 
     .venv/bin/python validation/dem_reference/reference/collect.py NAME --profile-only
 
-recomputes only the two profiles (the run directory must still exist).
+recomputes only the two profiles (the run directory must still exist);
+``--committed`` recomputes them from the committed snapshots alone (4 per
+run, 2 for the second data set: noisier in the creep tail).
+
+The base and lid contacts, which the dumps do not hold, are rebuilt from the
+overlaps (:mod:`dem.planes`, the lid force from the history at each step),
+so that sigma_zz over the full bed is right.
 """
 from __future__ import annotations
 
@@ -26,6 +32,9 @@ import numpy as np
 
 from dem.cg import Radial, coarse_grain
 from dem.cg.cli import load_snapshots
+from dem.config import parse_dem
+from dem.planes import lid_force_at, with_base_and_lid
+from dem.run import read_history
 from rheo import scene as scenes
 from rheo.profile import Profile
 
@@ -39,11 +48,19 @@ def step_of(path: Path) -> int:
 
 
 def main(argv):
-    profile_only = "--profile-only" in argv
-    argv = [a for a in argv if a != "--profile-only"]
+    committed = "--committed" in argv
+    profile_only = "--profile-only" in argv or committed
+    into = HERE
+    if "--into" in argv:                       # another study's folder (e.g. ../transfer)
+        k = argv.index("--into")
+        into = Path(argv[k + 1])
+        argv = argv[:k] + argv[k + 2:]
+    argv = [a for a in argv if a not in ("--profile-only", "--committed")]
     name = argv[0]
     runs = Path(argv[1]) if len(argv) > 1 else HERE.parents[2] / "runs" / "reference"
-    run, dest = runs / name, HERE / name
+    run, dest = runs / name, into / name
+    if committed:
+        run = dest
     man = json.loads((run / "manifest.json").read_text())
     if man.get("state") != "finished":
         raise SystemExit(f"{run}: state {man.get('state')!r}, not finished; resume it with run_all.sh")
@@ -70,6 +87,7 @@ def main(argv):
     start = man["schedule"]["shear_start_step"]
     steady = [p for p in snaps if (step_of(p) - start) * dt >= t0 and step_of(p) in conts]
     keep = 2 if name.startswith("second") else KEEP
+    n_batches = min(10, len(steady))
     pick = steady[:: max(1, len(steady) // keep)][:keep]
     for sub in ("snap", "contacts"):
         (dest / sub).mkdir(exist_ok=True)
@@ -80,14 +98,17 @@ def main(argv):
         shutil.copy2(conts[step_of(p)], dest / "contacts" / conts[step_of(p)].name)
     sc = scenes.load(run / "scene.toml")
     data = load_snapshots([str(p) for p in steady], [str(conts[step_of(p)]) for p in steady])
+    hist = read_history(run)
+    kn = parse_dem(sc).kn
+    data = [with_base_and_lid(s, kn, lid_force_at(hist, s.timestep)) for s in data]
     geo, d = sc.geometry, sc.material.d
     U = sc.loading.U[0] if sc.loading.U else None
     context = {"run": name, "steady_from_s": t0, "torque_plateau_from_s": st["t_steady"],
-               "snapshots": len(steady), "U": U,
+               "snapshots": len(steady), "U": U, "base_lid_contacts": "rebuilt (dem.planes)",
                "r_in": geo.r_in, "r_out": geo.r_out, "p_load": sc.loading.p, "scene": sc.name}
     batches = []
     prof = coarse_grain(data, Radial.between(geo.r_in, geo.r_out, 40), w=d, d=d,
-                        rho_s=sc.material.rho_s, n_batches=10, meta=context, batches_out=batches)
+                        rho_s=sc.material.rho_s, n_batches=n_batches, meta=context, batches_out=batches)
     prof.to_csv(dest / "cg_profile.csv")
     r = prof.r
     flat = {k: np.concatenate([b[k] for b in batches]) for k in batches[0]}
