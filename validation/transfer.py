@@ -16,8 +16,13 @@ spread of the per-speed estimates and ``mu_i`` from the torque's standard
 error; the band is the 2.5-97.5 % range of ``v`` over the draws.  The models
 are hypersensitive near yield, so ``d ln v / d mu_i`` is reported too.
 
-Scores: rms of ``log10(v_model / v_DEM)`` where ``v_DEM / U > 1e-3``, and the
-torque error of (b).
+Scores: rms of ``log10(v_model / v_DEM)`` where ``v_DEM / U > 1e-3`` (a model
+that does not flow there counts as ``1e-6 U``), and the torque error of (b).
+
+Which fit predicts is declared before scoring: the joint cooperative fit,
+and for each model the per-speed fit at the speed nearest the cell's (in
+log U); the other per-speed fits are listed too, but the verdict is on the
+declared ones, so that picking the best of many fits cannot pass the test.
 """
 from __future__ import annotations
 
@@ -33,6 +38,7 @@ from .data import CGData
 from .models import NonlocalModel, bocquet_velocity, local_fields
 
 V_FLOOR = 1e-3          # scored where v_DEM / U exceeds this
+V_NONE = 1e-6           # a model's v / U below this counts as this (no flow)
 N_DRAWS = 24
 
 
@@ -74,12 +80,13 @@ class Prediction:
     torque_err: float = float("nan")          # (b) relative
     log10_rms_imposed: float = float("nan")
     notes: list = field(default_factory=list)
+    declared: bool = False                    # chosen before scoring (see the module doc)
 
 
 def score(v, v_dem, U) -> float:
-    """rms log10(v / v_DEM) over the points with v_DEM / U > 1e-3 (model v <= 0: 1e-12 U)."""
+    """rms log10(v / v_DEM) over the points with v_DEM / U > 1e-3 (model v below 1e-6 U: 1e-6 U)."""
     sel = v_dem / U > V_FLOOR
-    ratio = np.maximum(v[sel], 1e-12 * U) / v_dem[sel]
+    ratio = np.maximum(v[sel], V_NONE * U) / v_dem[sel]
     return float(np.sqrt(np.mean(np.log10(ratio) ** 2)))
 
 
@@ -207,7 +214,10 @@ def predict_all(val, cell: Cell, log=print) -> list[Prediction]:
         params = {"A": float(j.values["A"]), "b": float(j.values["b"]), "mu_s": val.mu_s}
         out.append(predict("cooperative", params, _sub_fit(j, ("A", "b")), cell, source="joint",
                            mu_s_se=mu_s_se))
+        out[-1].declared = True
+    nearest = min(val.results, key=lambda r: abs(math.log(r.data.U / cell.data.U)))
     for res in val.results:
+        n0 = len(out)
         for model, f in res.fits.items():
             if model == "bocquet":
                 beta = res.beta.get("planar", {}).get("beta")
@@ -216,6 +226,8 @@ def predict_all(val, cell: Cell, log=print) -> list[Prediction]:
                 continue
             params = {**f.params, "mu_s": val.mu_s}
             out.append(predict(model, params, f, cell, source=res.data.name, mu_s_se=mu_s_se))
+        for p in out[n0:]:
+            p.declared = res is nearest
         log(f"  predicted {cell.data.name} with the fits of {res.data.name}")
     return out
 
@@ -270,13 +282,13 @@ def write(preds: list, cell: Cell, out) -> "Path":
     from rheo.provenance import atomic_write_text, header_lines
     out = Path(out)
     d = cell.data
-    cols = ["source", "model", "params", "log10_rms_a", "dlnv_dmui", "mu_i_imposed",
+    cols = ["source", "declared", "model", "params", "log10_rms_a", "dlnv_dmui", "mu_i_imposed",
             "torque_imposed_Nm", "torque_err", "log10_rms_b", "notes"]
     rows = []
     for p in preds:
         par = ";".join(f"{k}={v:.4g}" for k, v in p.params.items()
                        if isinstance(v, float) and not k.startswith("mu_i"))
-        rows.append([p.source, p.model, par, p.log10_rms, p.dlnv_dmui, p.mu_i_imposed,
+        rows.append([p.source, str(p.declared), p.model, par, p.log10_rms, p.dlnv_dmui, p.mu_i_imposed,
                      p.torque_imposed, p.torque_err, p.log10_rms_imposed, " / ".join(p.notes)])
     meta = {"what": f"prediction of {d.name}, kept out of every fit", "cell": d.name,
             "U": d.U, "r_in": d.r_in, "r_out": d.r_out, "torque_Nm": cell.torque,
@@ -287,8 +299,10 @@ def write(preds: list, cell: Cell, out) -> "Path":
     for r in rows:
         lines.append(",".join(f"{v:.6g}" if isinstance(v, float) else f'"{v}"' for v in r))
     atomic_write_text(out / "transfer.csv", "\n".join(lines) + "\n")
-    best_a = min((p for p in preds if np.isfinite(p.log10_rms)), key=lambda p: p.log10_rms, default=None)
-    best_b = min((p for p in preds if np.isfinite(p.torque_err)), key=lambda p: abs(p.torque_err),
+    preds = sorted(preds, key=lambda p: not p.declared)
+    dec = [p for p in preds if p.declared]
+    best_a = min((p for p in dec if np.isfinite(p.log10_rms)), key=lambda p: p.log10_rms, default=None)
+    best_b = min((p for p in dec if np.isfinite(p.torque_err)), key=lambda p: abs(p.torque_err),
                  default=None)
     md = [f"# Transfer test: {d.name}", "",
           f"Cell r_in = {d.r_in * 1e3:.3f} mm, r_out = {d.r_out * 1e3:.3f} mm, U = {d.U:g} m/s; "
@@ -297,19 +311,21 @@ def write(preds: list, cell: Cell, out) -> "Path":
           "(a): v with the measured mu_i; (b): the DEM wall speed imposed, predicting the torque. "
           f"Scores: rms log10(v/v_DEM) where v_DEM/U > {V_FLOOR:g}. Goal: <= 0.3 and the torque "
           "within 5 % for the best model.", "",
+          "Declared (*): the joint cooperative fit and every model's fit at the speed nearest "
+          "the cell's; the verdict below is on these only.", "",
           "| fit | model | log10 rms (a) | d ln v / d mu_i | mu_i (b) | torque error (b) | log10 rms (b) |",
           "|---|---|---|---|---|---|---|"]
     for p in preds:
-        md.append(f"| {p.source} | {p.model} | {p.log10_rms:.3f} | {p.dlnv_dmui:.3g} | "
+        md.append(f"| {p.source}{' *' if p.declared else ''} | {p.model} | {p.log10_rms:.3f} | {p.dlnv_dmui:.3g} | "
                   f"{p.mu_i_imposed:.4f} | {100 * p.torque_err:+.1f} % | {p.log10_rms_imposed:.3f} |")
     md.append("")
     if best_a is not None:
         ok = best_a.log10_rms <= 0.3
-        md.append(f"Best (a): {best_a.model} ({best_a.source}), log10 rms {best_a.log10_rms:.3f}: "
+        md.append(f"Best declared (a): {best_a.model} ({best_a.source}), log10 rms {best_a.log10_rms:.3f}: "
                   f"goal {'met' if ok else 'NOT met'}.")
     if best_b is not None:
         ok = abs(best_b.torque_err) <= 0.05
-        md.append(f"Best torque (b): {best_b.model} ({best_b.source}), {100 * best_b.torque_err:+.1f} %: "
+        md.append(f"Best declared torque (b): {best_b.model} ({best_b.source}), {100 * best_b.torque_err:+.1f} %: "
                   f"goal {'met' if ok else 'NOT met'}.")
     atomic_write_text(out / "transfer.md", "\n".join(md) + "\n")
     _figure(preds, cell, out / "transfer.png")
@@ -325,8 +341,7 @@ def _figure(preds, cell, path):
     fig, ax = plt.subplots(figsize=(7.5, 5))
     v, se = d["v"] / d.U, d.se("v") / d.U
     ax.errorbar(x, v, yerr=np.where(np.isfinite(se), 2 * se, 0), fmt="ko", ms=3, label="DEM (+-2 se)")
-    shown = [p for p in preds if p.source == "joint" or p.model in ("local", "bocquet")][:6]
-    shown += [p for p in preds if p not in shown and p.model in ("cooperative", "gradient_expansion")][:4]
+    shown = [p for p in preds if p.declared]
     for k, p in enumerate(shown):
         c = f"C{k}"
         if p.v_central is not None:
@@ -335,11 +350,12 @@ def _figure(preds, cell, path):
         if p.lo is not None:
             ax.fill_between(x, np.maximum(p.lo / d.U, 1e-6), np.maximum(p.hi / d.U, 1e-6), color=c, alpha=0.15)
     ax.set_yscale("log")
-    ax.set_ylim(1e-5, 2)
+    ax.set_ylim(V_NONE, 2)
     ax.axhline(V_FLOOR, color="0.6", ls=":", lw=1)
     ax.set_xlabel("(r - r_in) / d [-]")
     ax.set_ylabel("v / U [-]")
-    ax.set_title(f"{d.name}: predicted with parameters fitted elsewhere (bands: 95 %)")
+    ax.set_title(f"{d.name}: predicted with parameters fitted elsewhere\n"
+                 "(declared fits; (a) measured torque; bands: 95 % over parameters and torque)", fontsize=10)
     ax.legend(fontsize=7)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
