@@ -190,13 +190,15 @@ def cmd_demo(args) -> int:
     if args.no_validate:
         return 0
     # FE versus DEM on the bundled reference data (fits and FE solves; not the DEM runs)
-    from validation.cli import bundled_profiles, cli_validate
+    from validation.cli import bundled_profiles, bundled_transfer_cell, cli_validate
     profiles = bundled_profiles()
     if not profiles:
         print("no bundled reference DEM profiles found; skipping the validation report")
         return 0
     print(f"validation: fitting the models to {len(profiles)} bundled coarse-grained DEM profiles")
-    return cli_validate([*map(str, profiles), "--out", str(out / "validate")])
+    cell = bundled_transfer_cell()
+    predict = ["--predict", str(cell)] if cell is not None else []
+    return cli_validate([*map(str, profiles), *predict, "--out", str(out / "validate")])
 
 
 def cmd_compare(args) -> int:

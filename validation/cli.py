@@ -16,6 +16,12 @@ from .validate import MODELS
 BUNDLED = Path(__file__).parent / "dem_reference" / "reference"
 
 
+def bundled_transfer_cell():
+    """The committed transfer-test cell (kept out of every fit), or None."""
+    cell = BUNDLED.parent / "transfer" / "transfer_U080"
+    return cell if (cell / "cg_profile.csv").exists() else None
+
+
 def bundled_profiles() -> list:
     """Committed reference profiles (reference_U*/cg_profile.csv), slowest speed first."""
     found = sorted(BUNDLED.glob("reference_U*/cg_profile.csv"))
@@ -51,6 +57,10 @@ def _parser() -> argparse.ArgumentParser:
                    help="a collected DEM data set kept out of the fits (cg_profile.csv, "
                         "history.csv, scene.toml): predict it with every fit, from its measured "
                         "torque and with its wall speed imposed (writes transfer.md/csv/png)")
+    p.add_argument("--fields", choices=("w", "w0", "auto"), default="w",
+                   help="fields the fits take: at the kernel width w = d (default), bias-free "
+                        "(w -> 0), or bias-free when present; the velocity scores use the "
+                        "bias-free v whenever the profiles have it (docs/validation.md)")
     p.add_argument("--mu-i", choices=("measured", "fit"), default="measured", dest="mu_i",
                    help="nonlocal fits: hold mu_i at each data set's momentum balance (default) "
                         "or fit it")
@@ -77,15 +87,15 @@ def cli_validate(argv=None) -> int:
         return 2
     t0 = time.perf_counter()
     try:
-        datasets = [vdata.load(p, U=None if args.U is None else args.U[i], stress=args.stress)
-                    for i, p in enumerate(args.profiles)]
+        datasets = [vdata.load(p, U=None if args.U is None else args.U[i], stress=args.stress,
+                               fields=args.fields) for i, p in enumerate(args.profiles)]
         names = [d.name for d in datasets]
         if len(set(names)) != len(names):
             raise DataError(f"data set names repeat ({', '.join(names)}); give distinct profiles")
         cell = None
         if args.predict is not None:                 # checked before any fit runs
             from . import transfer
-            cell = transfer.cell_from(args.predict, stress=args.stress)
+            cell = transfer.cell_from(args.predict, stress=args.stress, fields=args.fields)
             if cell.data.name in names:
                 raise DataError(f"--predict {args.predict}: {cell.data.name} is also fitted; "
                                 "a transfer test needs a data set kept out of the fits")

@@ -32,6 +32,53 @@ class DataError(ValueError):
     """Coarse-grained input that cannot be fitted."""
 
 
+#: which coarse-grained fields the fits take: bias-free (w -> 0) or the w = d ones
+FIELD_SOURCES = ("w", "w0", "auto")
+
+
+def bias_free_view(fields: dict, units: dict, source: str = "auto"):
+    """The fields with the bias-free ``<name>_w0`` columns (:func:`dem.cg.with_bias_free`)
+    in place of ``<name>`` (and ``_se``); the w = d originals stay as ``<name>_wd``.
+    ``auto``: bias-free when the profile has them.  Returns (fields, units, source used).
+
+    The fits default to ``w``: their targets (g, I, mu) are derivative fields,
+    and the bias-free shear rate (a difference of the bias-free omega)
+    resolves the wall layering and is noisy in the creep tail; the velocity
+    the models are scored against is the bias-free ``v_w0`` where the profile
+    has it (:func:`dem_velocity`)."""
+    if source not in FIELD_SOURCES:
+        raise DataError(f"fields = {source!r}: allowed {', '.join(FIELD_SOURCES)}")
+    keys = (*REQUIRED, "sigma_rt")
+    have = all(f"{k}_w0" in fields for k in keys)
+    if source == "w" or (source == "auto" and not have):
+        return fields, units, "w"
+    if not have:
+        missing = [f"{k}_w0" for k in keys if f"{k}_w0" not in fields]
+        raise DataError(f"bias-free fields asked for, but the profile lacks {', '.join(missing)} "
+                        "(rheo cg writes them on radial grids; or use --fields w)")
+    out, un = dict(fields), dict(units)
+    for k in keys:
+        for s in ("", "_se"):
+            if f"{k}{s}" in fields:
+                out[f"{k}_wd{s}"], un[f"{k}_wd{s}"] = fields[f"{k}{s}"], units[f"{k}{s}"]
+            if f"{k}_w0{s}" in fields:
+                out[f"{k}{s}"], un[f"{k}{s}"] = fields[f"{k}_w0{s}"], units[f"{k}_w0{s}"]
+    return out, un, "w0"
+
+
+def dem_velocity(data) -> tuple[np.ndarray, str]:
+    """The DEM velocity the models are scored against: bias-free (``v_w0``)
+    when the profile has it, else the w = d one; and which it is."""
+    if "v_w0" in data.profile.fields and np.all(np.isfinite(data.profile["v_w0"])):
+        return data.profile["v_w0"], "v_w0 (w -> 0)"
+    return data["v"], "v (w = d)"
+
+
+def dem_velocity_se(data) -> np.ndarray:
+    key = "v_w0_se" if "v_w0" in data.profile.fields else "v_se"
+    return data.profile[key] if key in data.profile.fields else np.full(data.r.shape, np.nan)
+
+
 def shear_view(fields: dict, measure: str = "rt") -> dict:
     """The fields with ``tau``, ``mu`` and ``g`` in the chosen stress measure.
 
@@ -121,11 +168,16 @@ def check_profile(prof: Profile, where: str) -> None:
             raise DataError(f"{where}: column {k!r} has non-finite values")
 
 
-def load(path, U: float | None = None, name: str | None = None, stress: str = "rt") -> CGData:
+def load(path, U: float | None = None, name: str | None = None, stress: str = "rt",
+         fields: str = "w") -> CGData:
     """Load ``cg_profile.csv`` (and ``cg_batches.csv`` beside it, if any).
 
     U overrides the wall speed of the metadata / scene; ``stress`` picks the
-    shear-stress measure of ``tau``, ``mu`` and ``g`` (:func:`shear_view`).
+    shear-stress measure of ``tau``, ``mu`` and ``g`` (:func:`shear_view`),
+    ``fields`` the bias-free or the w = d fields (:func:`bias_free_view`).
+    The per-batch profiles are at w = d; with bias-free fields each batch is
+    shifted by the profile's w -> 0 correction (the smoothing bias is a
+    property of the mean profile, not of the batch noise).
     """
     path = Path(path)
     if path.is_dir():
@@ -138,11 +190,20 @@ def load(path, U: float | None = None, name: str | None = None, stress: str = "r
         raise DataError(f"{path}: not a profile CSV ({err})") from None
     check_profile(prof, str(path))
     try:
-        view = shear_view(prof.fields, stress)
+        picked, units, used = bias_free_view(prof.fields, prof.units, fields)
+        view = shear_view(picked, stress)
     except DataError as err:
         raise DataError(f"{path}: {err}") from None
-    units = {**prof.units, **{f"{k}_J2": prof.units[k] for k in ("tau", "mu", "g")}}
-    prof = Profile(prof.coords, view, units=units, meta={**prof.meta, "stress_measure": stress})
+    if used == "w0":
+        for k in REQUIRED:
+            if not np.all(np.isfinite(view[k])):
+                raise DataError(f"{path}: bias-free column {k}_w0 has non-finite values; "
+                                "use --fields w")
+    shift = {k: view[k] - prof.fields[k] for k in (*REQUIRED, "sigma_rt", "p", "gammadot")
+             if k in prof.fields} if used == "w0" else {}
+    units = {**units, **{f"{k}_J2": units[k] for k in ("tau", "mu", "g")}}
+    prof = Profile(prof.coords, view, units=units,
+                   meta={**prof.meta, "stress_measure": stress, "fields": used})
     meta = prof.meta
     ctx = {"U": meta.get("U"), "r_in": meta.get("r_in"), "r_out": meta.get("r_out"),
            "d": meta.get("d"), "rho_s": meta.get("rho_s"), "name": meta.get("run") or meta.get("scene")}
@@ -165,18 +226,22 @@ def load(path, U: float | None = None, name: str | None = None, stress: str = "r
                   float(ctx["r_out"]), float(ctx["d"]), float(ctx["rho_s"]), path)
     bpath = path.parent / "cg_batches.csv"
     if bpath.exists():
-        data.batches = _batches(bpath, prof, stress)
+        data.batches = _batches(bpath, prof, stress, shift)
     return data
 
 
-def _batches(path: Path, prof: Profile, stress: str) -> list:
+def _batches(path: Path, prof: Profile, stress: str, shift: dict) -> list:
     flat = Profile.read_csv(path, coords=("batch", "r"))
     out = []
     for b in np.unique(flat["batch"]):
         sel = flat["batch"] == b
         if not np.allclose(flat["r"][sel], prof.r, rtol=1e-9, atol=0):
             raise DataError(f"{path}: batch {int(b)} is on another radial grid than the profile")
-        view = shear_view({k: flat[k][sel] for k in flat.fields}, stress)
+        raw = {k: flat[k][sel] for k in flat.fields}
+        for k in ("sigma_rt", "p", "gammadot", "phi", "v", "T", "I"):   # primary fields only:
+            if k in shift and k in raw:                                   # tau, mu, g follow
+                raw[k] = raw[k] + shift[k]
+        view = shear_view(raw, stress)
         out.append({k: view[k] for k in REQUIRED})
     return out
 

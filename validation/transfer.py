@@ -34,7 +34,7 @@ import numpy as np
 from rheo.fluidity import SolverError
 from rheo.imposed import SpeedError, mu_i_for_speed
 
-from .data import CGData
+from .data import CGData, dem_velocity, dem_velocity_se
 from .models import NonlocalModel, bocquet_velocity, local_fields
 
 V_FLOOR = 1e-3          # scored where v_DEM / U exceeds this
@@ -153,10 +153,10 @@ def predict(model: str, params: dict, fit, cell: Cell, *, source: str, mu_s_se: 
     fwd = _Forward(model, params, cell)
     try:
         pred.v_central = fwd.v(cell.mu_i)
-        pred.log10_rms = score(pred.v_central, d["v"], d.U)
+        pred.log10_rms = score(pred.v_central, dem_velocity(d)[0], d.U)
         h = 0.01 * (cell.mu_i - params["mu_s"]) if cell.mu_i > params["mu_s"] else 1e-3
         vp, vm = fwd.v(cell.mu_i + h), fwd.v(cell.mu_i - h)
-        sel = (d["v"] / d.U > V_FLOOR) & (vp > 0) & (vm > 0)
+        sel = (dem_velocity(d)[0] / d.U > V_FLOOR) & (vp > 0) & (vm > 0)
         if sel.any():
             pred.dlnv_dmui = float(np.median((np.log(vp[sel]) - np.log(vm[sel])) / (2 * h)))
     except SolverError as err:
@@ -180,15 +180,16 @@ def predict(model: str, params: dict, fit, cell: Cell, *, source: str, mu_s_se: 
         pred.mu_i_imposed = mu_i_b
         pred.torque_imposed = cell.torque_of(mu_i_b)
         pred.torque_err = pred.torque_imposed / cell.torque - 1.0
-        pred.log10_rms_imposed = score(fwd.v(mu_i_b), d["v"], d.U)
+        pred.log10_rms_imposed = score(fwd.v(mu_i_b), dem_velocity(d)[0], d.U)
     except (SpeedError, SolverError, ValueError) as err:
         pred.notes.append(f"(b) no mu_i gives the wall speed: {str(err)[:160]}")
     return pred
 
 
 def _dem_wall_speed(d: CGData) -> float:
-    """DEM speed at the inner wall face (the grains slip on the wall: not U)."""
-    r, v = d.r, d["v"]
+    """DEM speed at the inner wall face (the grains slip on the wall: not U),
+    linearly extrapolated from the first two bins of the (bias-free) velocity."""
+    r, v = d.r, dem_velocity(d)[0]
     return float(v[0] + (v[1] - v[0]) * (d.r_in - r[0]) / (r[1] - r[0]))
 
 
@@ -199,7 +200,7 @@ def predict_bocquet(params: dict, cell: Cell, *, source: str) -> Prediction:
     pred = Prediction(source, "bocquet", dict(params))
     pred.v_central = bocquet_velocity(d, params["r_w"], params["delta_B"], params["beta"],
                                       _dem_wall_speed(d))
-    pred.log10_rms_imposed = score(pred.v_central, d["v"], d.U)
+    pred.log10_rms_imposed = score(pred.v_central, dem_velocity(d)[0], d.U)
     pred.notes.append("shape only: scaled to the DEM wall speed; no torque")
     return pred
 
@@ -254,7 +255,7 @@ def window_mean(t, y, t0, n_blocks=10) -> tuple[float, float]:
     return float(yy.mean()), float(means.std(ddof=1) / math.sqrt(n_blocks))
 
 
-def cell_from(path, stress: str = "rt", t0: float | None = None) -> Cell:
+def cell_from(path, stress: str = "rt", t0: float | None = None, fields: str = "w") -> Cell:
     """The cell of a collected DEM data set (``cg_profile.csv``, ``history.csv``,
     ``scene.toml`` beside it): the torque and lid height over the averaging
     window of the profile (``steady_from_s``), and the CG bulk pressure."""
@@ -264,7 +265,7 @@ def cell_from(path, stress: str = "rt", t0: float | None = None) -> Cell:
 
     from . import data as vdata
     path = Path(path)
-    d = vdata.load(path, stress=stress)
+    d = vdata.load(path, stress=stress, fields=fields)
     root = path if path.is_dir() else path.parent
     hist = read_history(root)
     t0 = d.profile.meta.get("steady_from_s", 0.1) if t0 is None else t0
@@ -308,6 +309,7 @@ def write(preds: list, cell: Cell, out) -> "Path":
           f"Cell r_in = {d.r_in * 1e3:.3f} mm, r_out = {d.r_out * 1e3:.3f} mm, U = {d.U:g} m/s; "
           f"measured torque {cell.torque:.4g} +- {cell.torque_se:.2g} N m, H = {cell.height * 1e3:.3f} mm, "
           f"bulk p = {cell.p:.1f} Pa, so mu_i = {cell.mu_i:.4f} +- {cell.mu_i_se:.4f}.", "",
+          f"DEM velocity scored against: {dem_velocity(d)[1]}.", "",
           "(a): v with the measured mu_i; (b): the DEM wall speed imposed, predicting the torque. "
           f"Scores: rms log10(v/v_DEM) where v_DEM/U > {V_FLOOR:g}. Goal: <= 0.3 and the torque "
           "within 5 % for the best model.", "",
@@ -320,13 +322,13 @@ def write(preds: list, cell: Cell, out) -> "Path":
                   f"{p.mu_i_imposed:.4f} | {100 * p.torque_err:+.1f} % | {p.log10_rms_imposed:.3f} |")
     md.append("")
     if best_a is not None:
-        ok = best_a.log10_rms <= 0.3
-        md.append(f"Best declared (a): {best_a.model} ({best_a.source}), log10 rms {best_a.log10_rms:.3f}: "
-                  f"goal {'met' if ok else 'NOT met'}.")
+        ok = best_a.log10_rms <= 0.3 and abs(best_a.torque_err) <= 0.05
+        md.append(f"Best declared model (by (a)): {best_a.model} ({best_a.source}), log10 rms "
+                  f"{best_a.log10_rms:.3f} (a), torque {100 * best_a.torque_err:+.1f} % (b): goal "
+                  f"(<= 0.3 and within 5 %) {'met' if ok else 'NOT met'}.")
     if best_b is not None:
-        ok = abs(best_b.torque_err) <= 0.05
-        md.append(f"Best declared torque (b): {best_b.model} ({best_b.source}), {100 * best_b.torque_err:+.1f} %: "
-                  f"goal {'met' if ok else 'NOT met'}.")
+        md.append(f"Closest declared torque (b): {best_b.model} ({best_b.source}), "
+                  f"{100 * best_b.torque_err:+.1f} %.")
     atomic_write_text(out / "transfer.md", "\n".join(md) + "\n")
     _figure(preds, cell, out / "transfer.png")
     return out
@@ -339,8 +341,10 @@ def _figure(preds, cell, path):
     d = cell.data
     x = (d.r - d.r_in) / d.d
     fig, ax = plt.subplots(figsize=(7.5, 5))
-    v, se = d["v"] / d.U, d.se("v") / d.U
-    ax.errorbar(x, v, yerr=np.where(np.isfinite(se), 2 * se, 0), fmt="ko", ms=3, label="DEM (+-2 se)")
+    v_dem, which = dem_velocity(d)
+    v, se = v_dem / d.U, dem_velocity_se(d) / d.U
+    ax.errorbar(x, v, yerr=np.where(np.isfinite(se), 2 * se, 0), fmt="ko", ms=3,
+                label=f"DEM {which} (+-2 se)")
     shown = [p for p in preds if p.declared]
     for k, p in enumerate(shown):
         c = f"C{k}"

@@ -27,7 +27,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import fits
-from .data import CGData, region_mask
+from .data import CGData, dem_velocity, region_mask
 from .fitting import FitError
 from .models import bocquet_velocity
 
@@ -166,7 +166,7 @@ def validate(datasets, models=MODELS, *, region=None, objective="linear", n_boot
                         b_held = (float(res.fits[model].values["b"]), "cooperative-model")
                 except FitError as err:
                     res.failures[model] = str(err)
-        v = d["v"]
+        v = dem_velocity(d)[0]                    # bias-free where the profile has it
         targets = {"cooperative": "g", "gradient_expansion": "I", "local": None, "bocquet": "sqrt_T"}
         for model, pred in res.predicted.items():
             t = targets[model]
@@ -184,7 +184,7 @@ def validate(datasets, models=MODELS, *, region=None, objective="linear", n_boot
                                                    mu_i=mu_i)
             for r in results:
                 pred = out.joint.extra["fields"][r.data.name]
-                out.joint_metrics[r.data.name] = metrics(pred["v"], r.data["v"], r.mask,
+                out.joint_metrics[r.data.name] = metrics(pred["v"], dem_velocity(r.data)[0], r.mask,
                                                          (pred["g"], r.data["g"]))
             log(f"  {out.joint.summary()}")
         except FitError as err:

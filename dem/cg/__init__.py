@@ -17,9 +17,11 @@ from .average import coarse_grain, time_average
 from .coords import RZ, XYZ, Radial, Slab
 from .data import CGInputError, Contacts, Snapshot, snapshot
 from .diagnostics import w_scan
+from .extrapolate import extrapolate_w, with_bias_free
 from .fields import Moments, derive, moments
 from .kernels import Gaussian, gaussian_mass, seed_normalisation
 
 __all__ = ["coarse_grain", "time_average", "Radial", "Slab", "RZ", "XYZ", "Snapshot", "Contacts",
-           "snapshot", "CGInputError", "Moments", "moments", "derive", "w_scan", "Gaussian",
+           "snapshot", "CGInputError", "Moments", "moments", "derive", "w_scan", "extrapolate_w",
+           "with_bias_free", "Gaussian",
            "gaussian_mass", "seed_normalisation"]

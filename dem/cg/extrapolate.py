@@ -294,4 +294,58 @@ def _interp(q, x, f):
     return out
 
 
-__all__ = ["extrapolate_w", "operator", "wall_term", "LINEAR", "MASS_WEIGHTED"]
+# ------------------------------------------------------- beside a w = d profile
+#: what the fits need, derived from the extrapolated fields (see :func:`with_bias_free`)
+DERIVED = ("gammadot", "tau_rt", "mu_rt", "tau", "mu", "I", "g")
+
+
+def with_bias_free(prof, data, coords, d, *, rho_s, **kw):
+    r"""``prof`` (a radial profile of ``data``) with bias-free columns ``<name>_w0``
+    and ``<name>_w0_se`` beside its fields.
+
+    Extrapolated (:func:`extrapolate_w`): phi, v, omega, T, p, sigma_*.  Derived
+    from them: ``gammadot = -r d omega/dr`` (central differences of the
+    bias-free omega: second order in the bin width, no kernel left), ``tau_rt
+    = |sigma_rt|``, ``tau = sqrt(J2)``, ``mu = tau/p`` (both), ``I`` and ``g``
+    with the same definitions as :func:`dem.cg.fields.derive`.  The errors
+    of the derived columns are propagated to first order.
+    """
+    from rheo.profile import Profile
+    names = [n for n in ("phi", "v", "omega", "T", "p") + tuple(
+        f"sigma_{a}" for a in ("rr", "tt", "zz", "rt", "rz", "tz")) if n in prof.fields]
+    ex = extrapolate_w(data, coords, d, fields=names, **kw)
+    out = {f"{n}_w0{s}": ex[f"{n}{s}"] for n in names for s in ("", "_se")}
+    units = {f"{n}_w0{s}": ex.units[n] for n in names for s in ("", "_se")}
+    r, om, om_se = prof.r, ex["omega"], ex["omega_se"]
+    gd = -r * np.gradient(om, r)
+    h = np.gradient(r)
+    gd_se = r * np.sqrt(np.roll(om_se, 1) ** 2 + np.roll(om_se, -1) ** 2) / (2 * h)
+    sig = {k: ex[f"sigma_{k}"] for k in ("rr", "tt", "zz", "rt", "rz", "tz")}
+    pr, p_se = ex["p"], ex["p_se"]
+    dev = {k: v + (pr if k in ("rr", "tt", "zz") else 0.0) for k, v in sig.items()}
+    j2 = 0.5 * (dev["rr"] ** 2 + dev["tt"] ** 2 + dev["zz"] ** 2) + dev["rt"] ** 2 + dev["rz"] ** 2 \
+        + dev["tz"] ** 2
+    with np.errstate(invalid="ignore", divide="ignore"):
+        tau_rt, tau = np.abs(sig["rt"]), np.sqrt(j2)
+        tau_rt_se = ex["sigma_rt_se"]
+        mu_rt, mu = tau_rt / pr, tau / pr
+        mu_rt_se = mu_rt * np.hypot(tau_rt_se / tau_rt, p_se / pr)
+        I = np.abs(gd) * d / np.sqrt(pr / rho_s)
+        g = np.abs(gd) / mu
+        rel_gd = np.abs(gd_se / gd)
+        derived = {"gammadot": (gd, gd_se, "1/s"), "tau_rt": (tau_rt, tau_rt_se, "Pa"),
+                   "mu_rt": (mu_rt, mu_rt_se, "1"), "tau": (tau, tau_rt_se, "Pa"),
+                   "mu": (mu, mu_rt_se, "1"), "I": (I, I * np.hypot(rel_gd, 0.5 * p_se / pr), "1"),
+                   "g": (g, g * np.hypot(rel_gd, mu_rt_se / mu), "1/s")}
+    for n, (val, se, unit) in derived.items():
+        out[f"{n}_w0"], out[f"{n}_w0_se"] = val, se
+        units[f"{n}_w0"] = units[f"{n}_w0_se"] = unit
+    meta = {**prof.meta, "bias_free": {**ex.meta["extrapolation"],
+                                       "columns": "<name>_w0, <name>_w0_se",
+                                       "derived": list(DERIVED)}}
+    return Profile(dict(prof.coords), {**prof.fields, **out}, units={**prof.units, **units},
+                   meta=meta)
+
+
+__all__ = ["extrapolate_w", "with_bias_free", "operator", "wall_term", "LINEAR", "MASS_WEIGHTED",
+           "DERIVED"]

@@ -30,7 +30,7 @@ from pathlib import Path
 
 import numpy as np
 
-from dem.cg import Radial, coarse_grain
+from dem.cg import Radial, coarse_grain, with_bias_free
 from dem.cg.cli import load_snapshots
 from dem.config import parse_dem
 from dem.planes import lid_force_at, with_base_and_lid
@@ -109,6 +109,9 @@ def main(argv):
     batches = []
     prof = coarse_grain(data, Radial.between(geo.r_in, geo.r_out, 40), w=d, d=d,
                         rho_s=sc.material.rho_s, n_batches=n_batches, meta=context, batches_out=batches)
+    # bias-free columns (<name>_w0): the kernel width extrapolated to zero
+    prof = with_bias_free(prof, data, Radial.between(geo.r_in, geo.r_out, 40), d,
+                          rho_s=sc.material.rho_s, n_batches=n_batches)
     prof.to_csv(dest / "cg_profile.csv")
     r = prof.r
     flat = {k: np.concatenate([b[k] for b in batches]) for k in batches[0]}
