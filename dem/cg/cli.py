@@ -74,6 +74,8 @@ def _add_arguments(p):
                    dest="contact_method", help="contact stress: line integral 7.32, 7.33, or both")
     p.add_argument("--batches", type=int, default=10, help="batches for standard errors")
     p.add_argument("--types", type=int, nargs="+", help="grain types to count (default: all)")
+    p.add_argument("--no-extrapolate", action="store_true", dest="no_extrapolate",
+                   help="skip the bias-free (w -> 0) columns <name>_w0 (radial grid; 8 more passes)")
     p.add_argument("--no-w-scan", action="store_true", dest="no_w_scan",
                    help="skip the w = 0.5, 1, 1.5 d scan (radial grid)")
     p.add_argument("--out", default="results/cg", metavar="DIR", help="output directory")
@@ -306,6 +308,14 @@ def _run(args) -> int:
     batches = []
     prof = average.coarse_grain(snaps, co, w, meta=meta, batches_out=batches,
                                 d=d if sc is not None else None, **kw)
+    if args.grid == "radial" and not args.no_extrapolate:
+        from .extrapolate import with_bias_free
+        try:                                  # bias-free <name>_w0 columns beside the w fields
+            ekw = {k: v for k, v in kw.items() if k != "rho_s"}
+            prof = with_bias_free(prof, snaps, co, d, rho_s=prof.meta["rho_s"], **ekw)
+            print("  bias-free columns <name>_w0 (w -> 0 from w = d, 3/4 d, d/2, d/4)")
+        except ValueError as err:
+            print(f"  no bias-free columns: {err}")
     prof.to_csv(out / "cg_profile.csv")
     rundir.write_context(src, out)
     if args.grid == "radial":
