@@ -140,8 +140,9 @@ def previous_rows(prow, previous) -> list:
     rows = []
     for row in prow:
         was = old.get(row["data"], {})
-        rows.append({k: (v if k in ("data", "U [m/s]") or k not in was
-                         else f"{central(v)} (was {central(was[k])})") for k, v in row.items()})
+        rows.append({k: (v if k in ("data", "U [m/s]") or not (was.get(k) or "").strip()
+                         else f"{central(v) or '-'} (was {central(was[k])})")
+                     for k, v in row.items()})
     return rows
 
 

@@ -317,9 +317,17 @@ def write(preds: list, cell: Cell, out) -> "Path":
           "the cell's; the verdict below is on these only.", "",
           "| fit | model | log10 rms (a) | d ln v / d mu_i | mu_i (b) | torque error (b) | log10 rms (b) |",
           "|---|---|---|---|---|---|---|"]
+    def f(x, fmt):
+        return "n/a" if not np.isfinite(x) else format(x, fmt)
+
     for p in preds:
-        md.append(f"| {p.source}{' *' if p.declared else ''} | {p.model} | {p.log10_rms:.3f} | {p.dlnv_dmui:.3g} | "
-                  f"{p.mu_i_imposed:.4f} | {100 * p.torque_err:+.1f} % | {p.log10_rms_imposed:.3f} |")
+        md.append(f"| {p.source}{' *' if p.declared else ''} | {p.model} | {f(p.log10_rms, '.3f')} | "
+                  f"{f(p.dlnv_dmui, '.3g')} | {f(p.mu_i_imposed, '.4f')} | "
+                  f"{f(100 * p.torque_err, '+.1f')} % | {f(p.log10_rms_imposed, '.3f')} |")
+    md.append("")
+    md.append("Bocquet: shape only (its profile scaled to the DEM wall speed; it predicts no torque). "
+              "The gradient expansion's band and (a) fail where its Newton solve finds no flowing "
+              "solution at the measured mu_i (n/a).")
     md.append("")
     if best_a is not None:
         ok = best_a.log10_rms <= 0.3 and abs(best_a.torque_err) <= 0.05
@@ -331,6 +339,12 @@ def write(preds: list, cell: Cell, out) -> "Path":
                   f"{100 * best_b.torque_err:+.1f} %.")
     atomic_write_text(out / "transfer.md", "\n".join(md) + "\n")
     _figure(preds, cell, out / "transfer.png")
+    report = out / "report.md"
+    if report.exists():                       # the validation report links its transfer test
+        text = report.read_text().split("\n## Transfer test")[0].rstrip("\n")
+        body = "\n".join(md[1:])
+        atomic_write_text(report, text + "\n\n## Transfer test (`transfer.md`)\n" + body +
+                          "\n\n![transfer](transfer.png)\n")
     return out
 
 
