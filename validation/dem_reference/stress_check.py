@@ -92,7 +92,9 @@ def check(path: Path) -> dict:
         profs[tag] = coarse_grain(snaps, co, w, d=d, rho_s=rho_s, n_batches=len(snaps))
         profs[tag + " old"] = _old(lambda: coarse_grain(raw, co, w, d=d, rho_s=rho_s,
                                                         n_batches=len(raw)))
-    new = profs["d"]
+    from dem.cg import with_bias_free
+    new = profs["d"] = with_bias_free(profs["d"], snaps, Radial.between(geo.r_in, geo.r_out, 40), d,
+                                      rho_s=rho_s, n_batches=len(snaps))
     L = new.meta["z_range"][1] - new.meta["z_range"][0]
     H = float(np.mean([balance.bed_height(s) for s in raw]))
     T = [balance.wall_torques(s) for s in raw]
@@ -105,6 +107,11 @@ def check(path: Path) -> dict:
         rows[f"ratio_w{tag}"] = ratio
         res[f"torque_ratio_max_dev_w{tag}"] = float(np.max(np.abs(ratio - 1)))
         res[f"torque_ratio_wall_w{tag}"] = float(ratio[0])
+    # bias-free (w -> 0): the antisymmetric part is < 0.1 % of sigma_rt, left out
+    ratio0 = 2.0 * math.pi * new.r ** 2 * L * np.abs(new["sigma_rt_w0"]) / abs(T_in)
+    rows["ratio_w0"] = ratio0
+    res["torque_ratio_max_dev_w0"] = float(np.max(np.abs(ratio0 - 1)))
+    res["torque_ratio_wall_w0"] = float(ratio0[0])
     # vertical balance: bed-mean -sigma_zz (area-weighted) against the lid less wall friction
     Fw = float(np.mean([balance.vertical_balance(s, new.meta["z_range"]) for s in raw]))
     wr = new.r
@@ -154,6 +161,7 @@ def _figure(name, rows, profs, res, x):
         a.plot(x, rows[f"ratio_w{tag}"], ls, color="C3" if "old" in tag else "C0",
                label=f"w = {tag.replace(' old', '')}" + (" (old: mirrored branches, full bed)"
                                                          if "old" in tag else " (branches cut at walls)"))
+    a.plot(x, rows["ratio_w0"], "k.", label="w -> 0 (bias-free)")
     a.axhspan(0.98, 1.02, color="0.85", label="+-2 %")
     a.set_xlabel("(r - r_in) / d [-]")
     a.set_ylabel("2 pi r^2 L sigma_tr / T_wall [-]")
@@ -183,8 +191,8 @@ def main(argv):
         with open(OUT / "summary.csv") as fh:
             for row in csv.DictReader(line for line in fh if not line.startswith("#")):
                 old[row["name"]] = {k: (v if k == "name" else float(v)) for k, v in row.items()}
-    results = list({**old, **new}.values())
     keys = list(next(iter(new.values())))
+    results = [{k: r.get(k, float("nan")) for k in keys} for r in {**old, **new}.values()]
     lines = header_lines({"what": "CG stresses against wall loads (stress_check.py)",
                           "units": "T in N m, H and L in m, p in Pa, other columns 1"})
     lines.append(",".join(keys))
