@@ -43,6 +43,21 @@ MIN_STEADY = 0.1          # s of shear before averaging starts, at the earliest
 KEEP = 4                 # snapshots (with contacts) committed per reference run; 2 for the second data set
 
 
+def relative_paths(obj, root: Path, base: Path):
+    """``obj`` (a manifest) with every path under ``root`` (the repository)
+    written relative to ``base`` (the committed data folder); system paths
+    (/usr/bin/mpirun) stay."""
+    import os
+    if isinstance(obj, dict):
+        return {k: relative_paths(v, root, base) for k, v in obj.items()}
+    if isinstance(obj, list):
+        return [relative_paths(v, root, base) for v in obj]
+    if isinstance(obj, str) and str(root) in obj:
+        return " ".join(os.path.relpath(t, base) if t.startswith(str(root)) else t
+                        for t in obj.split(" "))
+    return obj
+
+
 def step_of(path: Path) -> int:
     return int(path.name.split(".")[1])
 
@@ -81,7 +96,9 @@ def main(argv):
     t0 = max(st["t_steady"], MIN_STEADY)
     man["steady_state"] = st
     man["steady_state_note"] = "recomputed by collect.py (dem.steady ignores a short tail block)"
-    if not profile_only:
+    man = relative_paths(man, HERE.parents[2].resolve(), dest.resolve())
+    man["collected_from"] = "the run directory named in 'driver' (paths relative to this folder)"
+    if not profile_only or committed:
         (dest / "manifest.json").write_text(json.dumps(man, indent=1))
     dt = man["config"]["dt"]
     start = man["schedule"]["shear_start_step"]
