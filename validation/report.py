@@ -128,6 +128,24 @@ def _md(rows) -> str:
     return "\n".join(lines)
 
 
+def stress_rows(val) -> list:
+    """Per data set, medians over the fitted region: the simple-shear and the J2
+    stress ratios side by side with the normal-stress differences."""
+    rows = []
+    for r in val.results:
+        f, m = r.data.profile.fields, r.mask
+        if not all(k in f for k in ("tau_J2", "N1", "N2", "p")):
+            continue
+        p = f["p"][m]
+        rows.append({"data": r.data.name, "fits use": r.data.profile.meta.get("stress_measure", "rt"),
+                     "mu_rt = abs(sigma_rt)/p [1]": f"{np.median(np.abs(f['sigma_rt'][m]) / p):.4f}",
+                     "mu_J2 = sqrt(J2)/p [1]": f"{np.median(f['tau_J2'][m] / p):.4f}",
+                     "N1/p [1]": f"{np.median(f['N1'][m] / p):.4f}",
+                     "N2/p [1]": f"{np.median(f['N2'][m] / p):.4f}",
+                     "mu_i measured (rt) [1]": f"{fits.measured_mu_i(r.data, m):.4f}"})
+    return rows
+
+
 def previous_rows(prow, previous) -> list:
     """The parameter table with each value beside the one of an earlier report
     (its ``params.csv``): cells ``now (was: before)``; central values only."""
@@ -460,6 +478,11 @@ def write(val, out, previous=None) -> Path:
         _md(seeds) if seeds else "(no seed values at these speeds)", ""] + ([
         f"## Parameters now and in the previous report ({Path(previous).name})", "",
         _md(previous_rows(prow, previous)), ""] if previous else []) + [
+        "## Stress measures (medians over the fitted region)", "",
+        "The 1D models balance sigma_rt (their mu(r) = mu_i r_in^2/r^2), so the fits use "
+        "mu_rt by default; sqrt(J2) also holds the normal-stress differences "
+        "(docs/validation.md).", "",
+        _md(stress_rows(val)) if stress_rows(val) else "(the profiles have no N1, N2 columns)", "",
         "## Errors in the fitted region", "", _md(mrow) if mrow else "(none)", "",
         "## Which model agrees where", ""] + findings(val) + [
         "", "## Parameter correlations (Jacobian)", ""] + correlations(val) + [
