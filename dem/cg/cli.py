@@ -241,8 +241,22 @@ def _walls(args, first):
     return wall_faces(first, args.inner_wall_type, args.outer_wall_type)
 
 
+def _check_numbers(args) -> None:
+    """Option values, before any file is read (named errors, exit 2)."""
+    import math
+    checks = [("--w", args.w, lambda v: 0 < v <= 100, "0 < w <= 100 grain diameters"),
+              ("--cutoff", args.cutoff, lambda v: 1 <= v <= 10, "1 <= cutoff <= 10 kernel widths"),
+              ("--bins", args.bins, lambda v: 2 <= v <= 100000, "2 <= bins <= 100000"),
+              ("--nz", args.nz, lambda v: 1 <= v <= 10000, "1 <= nz <= 10000"),
+              ("--batches", args.batches, lambda v: v >= 1, "batches >= 1")]
+    for key, val, ok, allowed in checks:
+        if not (isinstance(val, (int, float)) and math.isfinite(val) and ok(val)):
+            raise ValueError(f"{key} {val!r}: allowed {allowed}")
+
+
 def _run(args) -> int:
     from . import average, coords as C, diagnostics, rundir
+    _check_numbers(args)
     src = _source(args)
     sc = src.scene
     rho = args.density or (sc.material.rho_s if sc is not None else None)
@@ -264,6 +278,9 @@ def _run(args) -> int:
         if first.types is None:
             raise ValueError("--types needs a 'type' column in the dumps")
         include = lambda s: np.isin(s.types, types)  # noqa: E731
+        if not include(first).any():
+            raise ValueError(f"--types {' '.join(map(str, args.types))}: no grain of these types "
+                             f"in the first snapshot (present: {sorted(set(first.types.tolist()))})")
     walls = _walls(args, first)
     r = np.hypot(first.x[:, 0], first.x[:, 1])
     if walls is None:
@@ -279,6 +296,10 @@ def _run(args) -> int:
     else:
         d = float(np.mean(2 * first.radius if include is None else 2 * first.radius[include(first)]))
     w = args.w * d
+    if walls is not None and args.cutoff * w > 2 * (hi - lo):
+        raise ValueError(f"--w {args.w:g}: the kernel (cutoff {args.cutoff:g} w = "
+                         f"{args.cutoff * w:.3g} m) reaches beyond twice the gap "
+                         f"({hi - lo:.3g} m); allowed w <= {2 * (hi - lo) / (args.cutoff * d):.3g} d")
     if args.grid == "radial":
         co = C.Radial(np.linspace(lo, hi, args.bins + 1), walls=wl, z_range=args.z_range, mode=args.mode)
     elif args.grid == "rz":

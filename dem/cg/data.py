@@ -127,6 +127,35 @@ class Snapshot:
         return 4.0 / 3.0 * math.pi * self.radius ** 3
 
 
+def check_grains(snap: Snapshot) -> None:
+    """A dump's grains are usable: some grains, finite positions, velocities,
+    radii and masses, positive radii and masses, no id twice (the same
+    snapshot read under two names).  Raises :class:`CGInputError` naming
+    the step, the column and how many grains."""
+    step = f"snapshot at step {snap.timestep}" if snap.timestep is not None else "snapshot"
+    if snap.n == 0:
+        raise CGInputError(f"{step} has no grains: a truncated or empty dump "
+                           "(drop the file; an empty snapshot would lower every density)")
+    for name, arr in (("x, y, z", snap.x), ("vx, vy, vz", snap.v), ("radius", snap.radius),
+                      ("mass", snap.mass)):
+        bad = ~np.isfinite(arr) if arr.ndim == 1 else ~np.all(np.isfinite(arr), axis=1)
+        if bad.any():
+            raise CGInputError(f"{step}: {int(bad.sum())} grain(s) with non-finite {name} "
+                               f"(first id {snap.ids[bad][0] if snap.ids is not None else '?'}); "
+                               "allowed: finite numbers")
+    for name, arr in (("radius", snap.radius), ("mass", snap.mass)):
+        if np.any(arr <= 0):
+            raise CGInputError(f"{step}: {int((arr <= 0).sum())} grain(s) with {name} <= 0; "
+                               "allowed: positive values")
+    if snap.ids is not None:
+        ids = np.asarray(snap.ids)
+        uniq, counts = np.unique(ids, return_counts=True)
+        if np.any(counts > 1):
+            raise CGInputError(f"{step}: {int((counts > 1).sum())} grain id(s) appear twice "
+                               f"(e.g. id {int(uniq[counts > 1][0])}): the same snapshot read "
+                               "from two files?")
+
+
 def _need(d, cols, what):
     missing = [c for c in cols if c not in d]
     if missing:
@@ -198,6 +227,7 @@ def snapshot(particles, contacts=None, wall_contacts=None, density=None) -> Snap
                   if all(k in d for k in STRESS_COLUMNS) else None)
         snap = Snapshot(x, v, radius, mass, ids=d.get("id"), types=d.get("type"), stress=stress,
                         timestep=d.get("timestep"))
+        check_grains(snap)
     extra = Contacts.concat([contacts_from(contacts), contacts_from(wall_contacts, wall=True)])
     if extra is not None:
         snap.contacts = Contacts.concat([snap.contacts, extra]) if snap.contacts is not None else extra
