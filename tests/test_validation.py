@@ -217,3 +217,27 @@ def test_rheo_validate_command(tmp_path, capsys):
     assert "report written" in capsys.readouterr().out
     params = (out / "params.csv").read_text()
     assert params.startswith("# command: rheo validate") and "reference_U054" in params
+
+
+@pytest.mark.parametrize("edit, message", [
+    (lambda f, m: f["r"].__setitem__(3, np.nan), "column 'r' has 1 non-finite"),
+    (lambda f, m: m.__setitem__("U", "fast"), "U = 'fast' in the metadata"),
+    (lambda f, m: f["v"].__setitem__(slice(None), 0.0), "zero everywhere"),
+])
+def test_hostile_profiles_get_named_errors(tmp_path, edit, message):
+    """Issue 12: NaN radii, a non-numeric U and a flat velocity profile used to
+    give nan metrics, a TypeError and a KeyError; now named errors."""
+    data, _ = synthetic(noise=0.0, n_batches=2)
+    fields = {k: np.array(v, float) for k, v in data.profile.fields.items()}
+    coords = {"r": np.array(data.r, float)}
+    meta = {"U": 0.05, "r_in": R_IN, "r_out": R_OUT, "d": D, "rho_s": RHO}
+    edit({**fields, "r": coords["r"]}, meta)
+    path = _write(tmp_path, Profile(coords, fields, meta=meta))
+    with pytest.raises(DataError, match=message):
+        vdata.load(path)
+
+
+@pytest.mark.parametrize("flag", [["--mu-s", "2"], ["--mu-s", "nan"], ["--U", "-1"]])
+def test_cli_refuses_bad_numbers(tmp_path, capsys, flag):
+    assert cli_validate([str(U054), *flag, "--out", str(tmp_path / "o")]) == 2
+    assert "allowed" in capsys.readouterr().err

@@ -82,6 +82,12 @@ def cli_validate(argv=None) -> int:
     if args.bootstrap < 0:
         print(f"rheo validate: error: --bootstrap {args.bootstrap}: allowed >= 0", file=sys.stderr)
         return 2
+    if args.mu_s is not None and not (0.0 < args.mu_s < 1.5):          # NaN fails too
+        print(f"rheo validate: error: --mu-s {args.mu_s}: allowed 0 < mu_s < 1.5", file=sys.stderr)
+        return 2
+    if args.U is not None and not all(0.0 < u < 100.0 for u in args.U):
+        print(f"rheo validate: error: --U {args.U}: allowed 0 < U < 100 m/s", file=sys.stderr)
+        return 2
     if args.previous is not None and not Path(args.previous).is_file():
         print(f"rheo validate: error: --previous {args.previous}: no such file", file=sys.stderr)
         return 2

@@ -161,6 +161,9 @@ def check_profile(prof: Profile, where: str) -> None:
             raise DataError(f"{where}: column {k!r} is in [{prof.units.get(k)}], allowed: [{unit}] (SI)")
     if prof.r.size < 5:
         raise DataError(f"{where}: {prof.r.size} radial points, need >= 5")
+    if not np.all(np.isfinite(prof.r)):
+        raise DataError(f"{where}: column 'r' has {int((~np.isfinite(prof.r)).sum())} non-finite "
+                        "value(s); allowed: finite radii (m)")
     if np.any(np.diff(prof.r) <= 0):
         raise DataError(f"{where}: column 'r' must increase strictly")
     for k in REQUIRED:
@@ -217,11 +220,16 @@ def load(path, U: float | None = None, name: str | None = None, stress: str = "r
         if val is None:
             raise DataError(f"{path}: no {key!r} in the profile metadata and no scene.toml beside it; "
                             f"give it (e.g. --U for the wall speed)")
+        if isinstance(val, bool) or not isinstance(val, (int, float)):
+            raise DataError(f"{path}: {key} = {val!r} in the metadata, allowed: a positive number (SI)")
         if not (np.isfinite(val) and val > 0):
             raise DataError(f"{path}: {key} = {val!r}, allowed: a positive number (SI)")
     if not ctx["r_in"] < prof.r[0] < prof.r[-1] < ctx["r_out"] + 1e-12:
         raise DataError(f"{path}: profile radii [{prof.r[0]:.4g}, {prof.r[-1]:.4g}] m are not inside "
                         f"the walls r_in = {ctx['r_in']:.4g}, r_out = {ctx['r_out']:.4g} m")
+    if not np.any(np.abs(prof["v"]) > 0):
+        raise DataError(f"{path}: the velocity profile is zero everywhere: nothing flows, "
+                        "nothing to fit")
     data = CGData(name or ctx["name"] or path.parent.name, prof, float(ctx["U"]), float(ctx["r_in"]),
                   float(ctx["r_out"]), float(ctx["d"]), float(ctx["rho_s"]), path)
     bpath = path.parent / "cg_batches.csv"
