@@ -1,7 +1,7 @@
 """``rheo dem ...`` command line: ``rheo dem run SCENE.toml [--np N] [--out DIR] [--resume [--extend S]]``.
 
 :func:`cli_dem` takes the arguments after ``dem`` and returns an exit code:
-0 done, 1 failed run, 2 bad scene or usage, 130 interrupted (Ctrl-C).
+0 done, 1 failed run, 2 bad scene or usage, 130 interrupted (Ctrl-C), 143 terminated (SIGTERM).
 """
 from __future__ import annotations
 
@@ -53,10 +53,11 @@ def cli_dem(argv=None) -> int:
     except runmod.DemRunError as err:
         print(f"rheo dem: run failed ({err.kind}): {err}", file=sys.stderr)
         return 1
-    except KeyboardInterrupt:
-        print("rheo dem: interrupted; the run directory is consistent, continue it with "
-              "--resume", file=sys.stderr)
-        return 130
+    except KeyboardInterrupt as exc:          # Ctrl-C, or SIGTERM (runmod.Terminated)
+        term = isinstance(exc, runmod.Terminated)
+        print(f"rheo dem: {'terminated (SIGTERM)' if term else 'interrupted'}; the run directory "
+              "is consistent, continue it with --resume", file=sys.stderr)
+        return 143 if term else 130
     st = man.get("steady_state") or {}
     if st.get("t_steady") is not None:
         print(f"steady state from t = {st['t_steady']:.4g} s of shear: torque "

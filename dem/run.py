@@ -30,6 +30,7 @@ import platform
 import re
 import shutil
 import signal
+import threading
 import subprocess
 import sys
 import tempfile
@@ -156,7 +157,22 @@ def _child_env() -> dict:
     return {k: v for k, v in os.environ.items() if not k.startswith(_ENV_DROP)}
 
 
-def _gzip_file(path: Path) -> Path:
+MIN_RESTART_BYTES = 1024      # a LIGGGHTS restart file holds a header and every grain
+
+
+class Terminated(KeyboardInterrupt):
+    """SIGTERM (``timeout``, schedulers, CI) handled like Ctrl-C: stop
+    LIGGGHTS, keep what is complete, mark the run ``interrupted``."""
+
+
+def _raise_terminated(signum, frame):
+    raise Terminated(f"signal {signum}")
+
+
+def _gzip_file(path: Path) -> Path | None:
+    if path.stat().st_size == 0:         # a dump cut off by a full disk: never gzip it
+        path.unlink()
+        return None
     dst = path.with_name(path.name + ".gz")
     tmp = dst.with_name("." + dst.name + ".tmp")
     with open(path, "rb") as src, gzip.open(tmp, "wb", compresslevel=6) as out:
@@ -595,16 +611,16 @@ def _start(sc, cfg, inputs, rd, progress, speed, scene_path):
 
 
 def _pick_restart(rd: RunDir, man: dict) -> str | None:
-    """The newest restart file known to be complete: the one the manifest
-    records, or a newer one followed by another restart file or by a history row
-    (the driver may have been killed before saving the manifest)."""
-    found = rd.restarts()
+    """The newest restart file that is complete and that the history reaches:
+    its step has a history row (LIGGGHTS writes a step's restart file before
+    its thermo line), so the history continues without a gap from it, and it
+    is not empty (a full disk leaves 0-byte restart files)."""
+    found = [(s, p) for s, p in rd.restarts() if p.stat().st_size >= MIN_RESTART_BYTES]
     hist_last = -1
     if rd.history_path.exists():
         h = read_history(rd.path)
         hist_last = int(h["step"][-1]) if h["step"].size else -1
-    newest = found[-1][0] if found else -1
-    complete = [(s, p) for s, p in found if s < newest or s <= hist_last]
+    complete = [(s, p) for s, p in found if s <= hist_last]
     if complete:
         return str(complete[-1][1].relative_to(rd.path))
     if (rd.path / "restart" / "loaded.restart").exists() and man.get("checks", {}).get("plate"):
@@ -664,6 +680,9 @@ def _launch(cfg, inputs, rd, man, input_name, from_restart, progress):
                             text=True, encoding="utf-8", errors="replace", bufsize=1,
                             env=_child_env(), start_new_session=True)
     last_save = time.monotonic()
+    previous = None
+    if threading.current_thread() is threading.main_thread():
+        previous = signal.signal(signal.SIGTERM, _raise_terminated)
     try:
         for line in proc.stdout:
             log.write(line)
@@ -687,20 +706,30 @@ def _launch(cfg, inputs, rd, man, input_name, from_restart, progress):
                                                           cfg.plate_tolerance)
                 _save(rd, man, mon)
         rc = proc.wait()
-    except BaseException as exc:        # KeyboardInterrupt, or a failed check
+    except BaseException as exc:        # KeyboardInterrupt, SIGTERM, or a failed check
         _stop(proc)
-        log.write(f"# ---- rheo: stopped ({type(exc).__name__}) at {_now()}\n")
-        log.close()
-        hist_fh.close()
         interrupted = isinstance(exc, KeyboardInterrupt)
-        _finish_files(rd, man, mon, complete=False)
-        launch["ended"], launch["rc"] = _now(), proc.returncode
-        man["state"] = "interrupted" if interrupted else "failed"
-        man["error"] = None if interrupted else str(exc)
-        _save(rd, man, mon)
+        try:
+            log.write(f"# ---- rheo: stopped ({type(exc).__name__}) at {_now()}\n")
+            log.close()
+            hist_fh.close()
+            _finish_files(rd, man, mon, complete=False)
+            launch["ended"], launch["rc"] = _now(), proc.returncode
+            man["state"] = "interrupted" if interrupted else "failed"
+            man["error"] = None if interrupted else str(exc)
+            _save(rd, man, mon)
+        except OSError as err:           # e.g. the disk is full: say so, keep the cause
+            raise DemRunError("disk", f"could not save the run state after "
+                              f"{type(exc).__name__} ({err}); free space, then --resume "
+                              "(it checks the restart files)") from exc
         if progress:
             sys.stderr.write("\n")
+        if isinstance(exc, OSError):
+            raise DemRunError("disk", f"{exc}; free space, then --resume") from exc
         raise
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)
     log.close()
     hist_fh.close()
     launch["ended"], launch["rc"] = _now(), rc

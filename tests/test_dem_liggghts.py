@@ -139,7 +139,10 @@ def test_resume_from_restart_no_lost_or_duplicated_snapshot(finished, tmp_path):
     assert "# ---- rheo:" in (copy / "log.liggghts").read_text()
 
 
-def test_ctrl_c_then_resume(tmp_path):
+@pytest.mark.parametrize("sig, code", [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
+def test_interrupt_then_resume(tmp_path, sig, code):
+    """Ctrl-C and SIGTERM (timeout, schedulers) alike: LIGGGHTS stopped, the
+    manifest 'interrupted', and the resumed history continues without a gap."""
     scene = write_scene(tmp_path / "tiny.toml", duration=0.1, restart=0.01)
     out = tmp_path / "run"
     proc = subprocess.Popen([sys.executable, "-m", "dem.cli", "run", str(scene), "--out",
@@ -151,9 +154,9 @@ def test_ctrl_c_then_resume(tmp_path):
         time.sleep(0.02)
     if proc.poll() is not None:
         pytest.skip("the run finished before it could be interrupted")
-    proc.send_signal(signal.SIGINT)
+    proc.send_signal(sig)
     rc = proc.wait(timeout=60)
-    assert rc == 130, proc.stderr.read()
+    assert rc == code, proc.stderr.read()
     m = json.loads((out / "manifest.json").read_text())
     # the last restart file the driver saw complete (or none yet: then loaded.restart)
     assert m["state"] == "interrupted" and m["phase"] == "shear"
@@ -167,6 +170,23 @@ def test_ctrl_c_then_resume(tmp_path):
     assert steps == list(range(sch["shear_start_step"], sch["end_step"] + 1, sch["snapshot"]))
     h = runmod.read_history(out)
     assert np.all(np.diff(h["step"]) > 0)
+    shear = h["step"][h["t_shear"] >= 0]
+    assert np.all(np.diff(shear) <= sch["thermo"]), "history rows lost across the resume"
+
+
+def test_resume_skips_empty_restart_files(finished, tmp_path):
+    """A full disk leaves 0-byte restart files; resume takes the newest valid one."""
+    scene, rd, man, _ = finished
+    copy = tmp_path / "run"
+    shutil.copytree(rd, copy)
+    rs = runmod.RunDir(copy).restarts()
+    rs[-1][1].write_bytes(b"")
+    m = json.loads((copy / "manifest.json").read_text())
+    m["state"], m["last_restart"] = "running", None
+    (copy / "manifest.json").write_text(json.dumps(m))
+    assert runmod._pick_restart(runmod.RunDir(copy), m) != str(rs[-1][1].relative_to(copy))
+    out = runmod.run(scene, copy, resume=True, progress=False)
+    assert out["state"] == "finished"
 
 
 def test_plate_failure_is_reported(tmp_path):
