@@ -41,7 +41,7 @@ from pathlib import Path
 import numpy as np
 
 from rheo import provenance, scene as scenemod
-from rheo.provenance import atomic_write_text
+from rheo.provenance import atomic_write_text, umask_mode
 
 from . import config as configmod
 from . import script as scriptmod
@@ -58,7 +58,8 @@ KEEP_RESTARTS = 2
 class DemRunError(RuntimeError):
     """A LIGGGHTS run that failed.  ``kind`` is one of ``exit`` (non-zero exit),
     ``lost_atoms``, ``plate`` (lid did not reach its load), ``fill`` (fewer grains
-    than requested), ``setup`` (run directory or resume problem); ``lines`` are
+    than requested), ``setup`` (run directory, resume or missing tool), ``disk``
+    (a write failed, e.g. a full disk); ``lines`` are
     the relevant log lines."""
 
     def __init__(self, kind: str, message: str, lines=()):
@@ -86,6 +87,7 @@ def write_json_atomic(path: Path, data: dict) -> None:
             fh.write("\n")
             fh.flush()
             os.fsync(fh.fileno())
+        os.chmod(tmp, umask_mode())
         os.replace(tmp, path)
     except BaseException:
         if os.path.exists(tmp):
@@ -401,7 +403,8 @@ class _Monitor:
         if not self.progress:
             return
         now = time.monotonic()
-        if not force and now - self.last_print < 0.5:
+        tty = sys.stderr.isatty()             # a log file gets whole lines, every 10 s
+        if not force and now - self.last_print < (0.5 if tty else 10.0):
             return
         self.last_print = now
         step, atoms = row[0], row[4]
@@ -411,7 +414,7 @@ class _Monitor:
         txt = (f"\r[{self.phase:6s}] t = {step * self.cfg.dt:.4f}/{sch.end * self.cfg.dt:.4f} s "
                f"({100.0 * step / sch.end:5.1f} %)  {self.rate / 1e6:6.2f} M grain-steps/s  "
                f"ETA {_fmt_eta(eta)}  torque {row[6]:+.3e} N m  plate {row[8]:.3e} N ")
-        sys.stderr.write(txt)
+        sys.stderr.write(txt if tty else txt.lstrip("\r").rstrip() + "\n")
         sys.stderr.flush()
 
 
@@ -650,6 +653,10 @@ def _resume(sc, cfg, inputs, rd, man, progress, scene_path):
 
 def _launch(cfg, inputs, rd, man, input_name, from_restart, progress):
     exe, mpirun = find_liggghts()
+    if shutil.which("stdbuf") is None:
+        raise DemRunError("setup", "stdbuf (GNU coreutils) is not on PATH; the driver needs it "
+                          "to read LIGGGHTS line by line (an aborting run loses its ERROR line "
+                          "otherwise)")
     cmd = ["stdbuf", "-oL", mpirun, "--allow-run-as-root", "-np", str(cfg.np),
            exe, "-in", input_name, "-log", "none"]
     # recorded with the programs by name; where they are is a property of the

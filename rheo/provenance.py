@@ -62,6 +62,13 @@ def command() -> str:
     return " ".join(shlex.quote(a) for a in argv())
 
 
+def umask_mode() -> int:
+    """The mode a new file gets under the process umask (0644 for umask 022)."""
+    mask = os.umask(0)
+    os.umask(mask)
+    return 0o666 & ~mask
+
+
 def atomic_write_text(path: str | Path, text: str) -> None:
     """Write a file so that readers see the old or the new content, never half."""
     path = Path(path)
@@ -70,6 +77,7 @@ def atomic_write_text(path: str | Path, text: str) -> None:
     try:
         with os.fdopen(fd, "w") as fh:
             fh.write(text)
+        os.chmod(tmp, umask_mode())          # mkstemp makes 0600; outputs follow the umask
         os.replace(tmp, path)
     except BaseException:
         if os.path.exists(tmp):
