@@ -45,6 +45,12 @@ def cli_dem(argv=None) -> int:
     try:
         if args.extend is not None and not args.resume:
             raise SceneError("--extend: needs --resume (it lengthens an existing run)")
+        if args.out is not None:
+            from rheo.provenance import check_out_dir
+            try:
+                check_out_dir(args.out)
+            except ValueError as err:
+                raise SceneError(str(err)) from None
         man = runmod.run(args.scene, out_dir=args.out, np=args.np, resume=args.resume,
                          progress=not args.quiet, speed=args.speed, extend=args.extend)
     except SceneError as err:

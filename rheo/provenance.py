@@ -91,3 +91,20 @@ def header_lines(meta: dict | None = None) -> list[str]:
     import json
     items = {**(meta or {}), "command": command(), "versions": versions(), "commit": commit()}
     return [f"# {k}: {json.dumps(v)}" for k, v in items.items()]
+
+
+def check_out_dir(path, key: str = "--out") -> Path:
+    """An output directory that can be created and written, checked before any
+    work starts: not an existing file, not inside a file, writable.  Raises
+    ``ValueError`` naming the option and the path."""
+    path = Path(path)
+    if path.exists() and not path.is_dir():
+        raise ValueError(f"{key} {path}: is a file, allowed: a directory (new or existing)")
+    probe = path
+    while not probe.exists():
+        probe = probe.parent
+    if not probe.is_dir():
+        raise ValueError(f"{key} {path}: {probe} is a file, so the directory cannot be made")
+    if not os.access(probe, os.W_OK | os.X_OK):
+        raise ValueError(f"{key} {path}: {probe} is not writable")
+    return path

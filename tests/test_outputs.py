@@ -28,3 +28,37 @@ def test_missing_stdbuf_is_named(tmp_path, monkeypatch):
     with pytest.raises(runmod.DemRunError, match="stdbuf .* is not on PATH") as err:
         runmod.run(scene, tmp_path / "run", np=1, progress=False)
     assert err.value.kind == "setup"
+
+
+@pytest.mark.parametrize("command", ["cg", "validate", "dem"])
+def test_out_that_is_a_file_is_refused_before_work(tmp_path, capsys, command):
+    """--out naming a file, or a path inside a file, is a named error, exit 2."""
+    from dem.cg.cli import cli_cg
+    from dem.cli import cli_dem
+    from validation.cli import cli_validate
+    f = tmp_path / "afile"
+    f.write_text("x")
+    for out in (f, f / "inside"):
+        if command == "cg":
+            rc = cli_cg([str(tmp_path / "none.*.dump"), "--out", str(out)])
+        elif command == "validate":
+            rc = cli_validate([str(tmp_path / "none.csv"), "--out", str(out)])
+        else:
+            scene = tmp_path / "s.toml"
+            scene.write_text('[scene]\nname = "s"\n')
+            rc = cli_dem(["run", str(scene), "--out", str(out)])
+        assert rc == 2
+        assert "afile" in capsys.readouterr().err
+
+
+def test_truncated_batches_file_is_named(tmp_path):
+    from pathlib import Path
+    from validation import data as vdata
+    from validation.data import DataError
+    ref = Path(__file__).resolve().parents[1] / "validation/dem_reference/reference/reference_U054"
+    for name in ("cg_profile.csv", "scene.toml"):
+        shutil.copy(ref / name, tmp_path / name)
+    lines = (ref / "cg_batches.csv").read_text().splitlines()
+    (tmp_path / "cg_batches.csv").write_text("\n".join(lines[:len(lines) - 7]) + "\n")
+    with pytest.raises(DataError, match="cg_batches.csv"):
+        vdata.load(tmp_path)

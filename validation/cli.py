@@ -88,6 +88,12 @@ def cli_validate(argv=None) -> int:
     if args.U is not None and not all(0.0 < u < 100.0 for u in args.U):
         print(f"rheo validate: error: --U {args.U}: allowed 0 < U < 100 m/s", file=sys.stderr)
         return 2
+    from rheo.provenance import check_out_dir
+    try:
+        check_out_dir(args.out)
+    except ValueError as err:
+        print(f"rheo validate: error: {err}", file=sys.stderr)
+        return 2
     if args.previous is not None and not Path(args.previous).is_file():
         print(f"rheo validate: error: --previous {args.previous}: no such file", file=sys.stderr)
         return 2

@@ -239,11 +239,19 @@ def load(path, U: float | None = None, name: str | None = None, stress: str = "r
 
 
 def _batches(path: Path, prof: Profile, stress: str, shift: dict) -> list:
-    flat = Profile.read_csv(path, coords=("batch", "r"))
+    try:
+        flat = Profile.read_csv(path, coords=("batch", "r"))
+    except (ProfileError, ValueError) as err:
+        raise DataError(f"{path}: not a per-batch profile ({err}); delete it or rewrite it "
+                        "with rheo cg") from None
+    missing = [k for k in (*REQUIRED, "sigma_rt") if k not in flat.fields]
+    if missing and stress == "rt":
+        raise DataError(f"{path}: lacks column(s) {', '.join(missing)}")
     out = []
     for b in np.unique(flat["batch"]):
         sel = flat["batch"] == b
-        if not np.allclose(flat["r"][sel], prof.r, rtol=1e-9, atol=0):
+        if flat["r"][sel].shape != prof.r.shape or not np.allclose(flat["r"][sel], prof.r,
+                                                                     rtol=1e-9, atol=0):
             raise DataError(f"{path}: batch {int(b)} is on another radial grid than the profile")
         raw = {k: flat[k][sel] for k in flat.fields}
         for k in ("sigma_rt", "p", "gammadot", "phi", "v", "T", "I"):   # primary fields only:

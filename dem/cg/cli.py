@@ -257,6 +257,8 @@ def _check_numbers(args) -> None:
 def _run(args) -> int:
     from . import average, coords as C, diagnostics, rundir
     _check_numbers(args)
+    from rheo.provenance import check_out_dir
+    check_out_dir(args.out)
     src = _source(args)
     sc = src.scene
     rho = args.density or (sc.material.rho_s if sc is not None else None)
