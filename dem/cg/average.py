@@ -17,7 +17,7 @@ from __future__ import annotations
 import numpy as np
 
 from . import diagnostics
-from .data import Snapshot, snapshot
+from .data import CGInputError, Snapshot, snapshot
 from .fields import Moments, derive, moments
 from .kernels import Gaussian
 
@@ -104,6 +104,13 @@ def coarse_grain(data, coords, w, *, cutoff=3.0, shape="sphere", normalisation="
                             check_mass=diagnose and n_done == 0))
     if not moms:
         raise ValueError("no snapshots to coarse-grain")
+    kinds = [set(m.sums) for m in moms]
+    if any(k != kinds[0] for k in kinds):
+        odd = next(i for i, k in enumerate(kinds) if k != kinds[0])
+        lacks = sorted(kinds[0] ^ kinds[odd])
+        raise CGInputError(f"snapshot {odd + 1} of {len(moms)} differs from the first in "
+                           f"{', '.join(lacks)} (sc: contact stress): an empty contact dump? "
+                           "Give every snapshot its contacts, or none (--contact-method none)")
     mass0 = moms[0].info["mass_in_domain"] / moms[0].info["mass"] - 1 if diagnose else None
     mean = Moments.mean(moms)
     dkw = {"d": d, "rho_s": rho_s}

@@ -231,4 +231,20 @@ def snapshot(particles, contacts=None, wall_contacts=None, density=None) -> Snap
     extra = Contacts.concat([contacts_from(contacts), contacts_from(wall_contacts, wall=True)])
     if extra is not None:
         snap.contacts = Contacts.concat([snap.contacts, extra]) if snap.contacts is not None else extra
+    _check_contact_ids(snap)
     return snap
+
+
+def _check_contact_ids(snap: Snapshot) -> None:
+    """Every grain a contact names is in the snapshot (a contact dump of
+    another run or step would otherwise give a wrong stress silently)."""
+    c = snap.contacts
+    if c is None or c.id1 is None or snap.ids is None or not len(c):
+        return
+    named = np.concatenate([c.id1, c.id2[c.id2 > 0]]) if c.id2 is not None else c.id1
+    absent = ~np.isin(named, snap.ids)
+    if absent.any():
+        step = f"step {snap.timestep}" if snap.timestep is not None else "the snapshot"
+        raise CGInputError(f"{int(absent.sum())} contact end(s) at {step} name grain ids not in "
+                           f"the particle dump (e.g. id {int(named[absent][0])}): a contact dump "
+                           "of another run or step?")
