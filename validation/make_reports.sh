@@ -7,8 +7,8 @@
 # issue 10 (mirrored wall branches, no base/lid contacts, sqrt(J2), free mu_i).
 set -eu
 root=$(cd "$(dirname "$0")/.." && pwd)
-ref=$root/validation/dem_reference/reference
-rheo=$root/.venv/bin/rheo
+ref=validation/dem_reference/reference       # relative: the reports record their command
+rheo=.venv/bin/rheo
 cd "$root"
 "$rheo" validate "$ref"/reference_U017 "$ref"/reference_U054 "$ref"/reference_U170 \
     --predict validation/dem_reference/transfer/transfer_U080 \
