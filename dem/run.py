@@ -49,6 +49,17 @@ from . import steady
 
 FORMAT = "rheo-dem-run/1"
 HISTORY_COLUMNS = ("step", "t", "t_shear", "phase") + scriptmod.THERMO_COLUMNS[1:]
+HISTORY_UNITS = {"step": "-", "t": "s", "t_shear": "s", "phase": "-", "atoms": "-",
+                 "kinetic_energy": "J", "torque_in": "N m", "torque_out": "N m",
+                 "plate_force": "N", "plate_z": "m"}
+
+
+def _history_rows(path: Path) -> tuple[list[str], list[list[str]]]:
+    """The ``#`` header lines and the CSV rows (column names first) of a history file."""
+    with open(path) as fh:
+        lines = fh.read().splitlines()
+    comments = [ln for ln in lines if ln.startswith("#")]
+    return comments, list(csv.reader(ln for ln in lines if not ln.startswith("#")))
 _DUMP_RE = re.compile(r"\.(\d+)\.dump(\.gz)?$")
 _RESTART_RE = re.compile(r"^shear\.(\d+)\.restart$")
 _ENV_DROP = ("PMI_", "HYDRA_", "MPICH_", "MPIR_", "OMPI_", "PMIX_", "I_MPI_")
@@ -263,12 +274,12 @@ class RunDir:
                 p.unlink()
                 gone.append(str(p.relative_to(self.path)))
         if self.history_path.exists():
-            with open(self.history_path) as fh:
-                rows = list(csv.reader(fh))
+            comments, rows = _history_rows(self.history_path)
             keep = [rows[0]] + [r for r in _good_rows(rows) if int(r[0]) <= step]
             if len(keep) != len(rows):
                 tmp = self.history_path.with_suffix(".tmp")
                 with open(tmp, "w", newline="") as fh:
+                    fh.writelines(c + "\n" for c in comments)
                     csv.writer(fh).writerows(keep)
                 os.replace(tmp, self.history_path)
                 gone.append(f"history.csv: {len(rows) - len(keep)} rows")
@@ -295,8 +306,7 @@ def read_history(path: str | Path) -> dict[str, np.ndarray]:
     path = Path(path)
     if path.is_dir():
         path = path / "history.csv"
-    with open(path) as fh:
-        rows = list(csv.reader(fh))
+    _, rows = _history_rows(path)
     head, body = rows[0], _good_rows(rows)
     out = {}
     for j, name in enumerate(head):
@@ -607,6 +617,11 @@ def _start(sc, cfg, inputs, rd, progress, speed, scene_path):
     (path / "in.dem").write_text(inputs.main)
     (path / scriptmod.PLATE_FILE).write_text(inputs.plate_stl)
     with open(rd.history_path, "w", newline="") as fh:
+        units = ", ".join(f"{c} [{HISTORY_UNITS[c]}]" for c in HISTORY_COLUMNS)
+        fh.write(f"# rheo DEM history of scene {sc.name!r}: thermo rows of LIGGGHTS; units: "
+                 f"{units}\n# torques about +z on the wall grains; plate_force: the grains "
+                 f"on the lid along +z\n# command: {provenance.command()}\n"
+                 f"# commit: {provenance.commit()}\n")
         csv.writer(fh).writerow(HISTORY_COLUMNS)
     man = _base_manifest(sc, cfg, inputs, speed, scene_path, path)
     write_json_atomic(rd.manifest_path, man)

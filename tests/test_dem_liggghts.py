@@ -96,6 +96,9 @@ def test_tiny_run_end_to_end(finished):
     assert "loaded.restart" in restarts and len(restarts) <= 1 + runmod.KEEP_RESTARTS
 
     h = runmod.read_history(rd)
+    head = (rd / "history.csv").read_text().splitlines()[:4]
+    assert head[0].startswith("# rheo DEM history") and "torque_in [N m]" in head[0]
+    assert any(ln.startswith("# commit: ") for ln in head)
     assert np.all(np.diff(h["step"]) > 0)
     assert set(h["phase"]) == {"fill1", "fill2", "load", "shear"}
     shear = h["t_shear"] >= 0

@@ -359,7 +359,10 @@ def _run(args) -> int:
         print(f"  {k}: {v:.6g}" if isinstance(v, float) else f"  {k}: {v}")
     if args.grid == "radial" and not args.no_w_scan:
         _, table = diagnostics.w_scan(snaps, co, d, **kw)
-        lines = ["field,max_rel_change_bulk"] + [f"{k},{v:.6g}" for k, v in table.items()]
+        from rheo.provenance import header_lines
+        lines = header_lines({"what": "w-scan: largest relative change of each field in the bulk "
+                                      "between w = 0.5, 1, 1.5 d and w = d", "units": "1"}) + [
+            "field,max_rel_change_bulk"] + [f"{k},{v:.6g}" for k, v in table.items()]
         from rheo.provenance import atomic_write_text
         atomic_write_text(out / "w_scan.csv", "\n".join(lines) + "\n")
         print("  w-scan (w = 0.5, 1, 1.5 d; max relative change in the bulk): "

@@ -38,7 +38,7 @@ CASES = ["depth6d_basefric", "depth6d_basesmooth", "depth10d_basesmooth",
 
 
 def history(run: Path):
-    rows = list(csv.DictReader(open(run / "history.csv")))
+    rows = list(csv.DictReader(ln for ln in open(run / "history.csv") if not ln.startswith("#")))
     t = np.array([float(r["t_shear"]) for r in rows])
     keep = np.array([r["phase"] == "shear" for r in rows]) & (t >= t.max() - WINDOW)
     col = lambda k: np.array([float(r[k]) for r in rows])[keep]
