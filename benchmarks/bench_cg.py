@@ -45,7 +45,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from dem.cg import Contacts, Gaussian, Radial, Snapshot, _sum1d, derive, moments
-from rheo.provenance import atomic_write_text, command, versions
+from rheo.core.provenance import atomic_write_text, command, versions
 
 R_IN, R_OUT, D, RHO_S = 0.016, 0.02365, 1.07e-3, 1050.0
 N_GRAINS, N_BINS = 100_000, 40

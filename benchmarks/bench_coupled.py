@@ -16,8 +16,8 @@ Output: benchmarks/results/bench_coupled.txt.
 
     .venv/bin/python benchmarks/bench_coupled.py --taylor-hood [--quick]
 
-runs only (d): the full r-z Taylor-Hood solver (rheo.meridional) and the
-planar coupled annulus (rheo.planar, concentric) on the same cell, error
+runs only (d): the full r-z Taylor-Hood solver (rheo.fe.meridional) and the
+planar coupled annulus (rheo.solvers.planar, concentric) on the same cell, error
 against cost, serial; output benchmarks/results/bench_coupled_taylor_hood.txt.
 """
 from __future__ import annotations
@@ -34,11 +34,11 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from rheo import scene as scenes  # noqa: E402
-from rheo.axisymmetric import AxisymmetricSolver  # noqa: E402
-from rheo.profile import compare  # noqa: E402
-from rheo.provenance import atomic_write_text, command, versions  # noqa: E402
-from rheo.radial import RadialSolver  # noqa: E402
+from rheo.core import scene as scenes  # noqa: E402
+from rheo.solvers.rz import AxisymmetricSolver  # noqa: E402
+from rheo.core.profile import compare  # noqa: E402
+from rheo.core.provenance import atomic_write_text, command, versions  # noqa: E402
+from rheo.solvers.radial import RadialSolver  # noqa: E402
 
 U = 0.054
 
@@ -52,7 +52,7 @@ def seed_rz(h, degree=2, h_wall=None):
 def reference():
     sc = seed_rz(1e-3)
     sc = replace(sc, numerics=replace(sc.numerics, degree=3, cells=800, solver="radial"))
-    return RadialSolver(sc).solve(U=U)
+    return RadialSolver(sc).solve(U=U).profile
 
 
 def one(h, degree=2, h_wall=None):
@@ -67,14 +67,14 @@ def one(h, degree=2, h_wall=None):
     dt = time.perf_counter() - t
     its = sum(len(hh) - 1 for _, hh in prob.history)
     ref = REF
-    return (res["mid"].meta["numerics"]["dofs"], its, dt,
-            compare(res["mid"], ref, "v")["rel_l2"], compare(res["mid"], ref, "g")["rel_l2"])
+    return (res.profile.meta["numerics"]["dofs"], its, dt,
+            compare(res.profile, ref, "v")["rel_l2"], compare(res.profile, ref, "g")["rel_l2"])
 
 
 def mpi_time(h, n):
     code = ("import sys, time, json; sys.path.insert(0, %r)\n"
             "from benchmarks.bench_coupled import seed_rz\n"
-            "from rheo.axisymmetric import AxisymmetricSolver\n"
+            "from rheo.solvers.rz import AxisymmetricSolver\n"
             "from mpi4py import MPI\n"
             "s = AxisymmetricSolver(seed_rz(%r)); s.solve(%r); p = s.problem(%r); p.w.x.array[:] = 0\n"
             "MPI.COMM_WORLD.Barrier(); t = time.perf_counter(); s.solve(%r); MPI.COMM_WORLD.Barrier()\n"
@@ -158,8 +158,9 @@ def one_meridional(h):
     """Full r-z Taylor-Hood solve of the seed cell (no inertia): (dofs, Newton
     its incl. the swirl start, seconds, err v, err g) at mid-depth against 1D."""
     import numpy as np
-    from rheo.axisymmetric import _sample, _walls
-    from rheo.meridional import MeridionalProblem
+    from rheo.fe.output import sample as _sample
+    from rheo.solvers.rz import walls as _walls
+    from rheo.fe.meridional import MeridionalProblem
     sc = seed_rz(h)
     base = AxisymmetricSolver(sc)
     params = dict(sc.model.params)
@@ -182,18 +183,18 @@ def one_meridional(h):
 def one_planar(h):
     """Planar coupled annulus (concentric seed cell): errors averaged over the rays."""
     import numpy as np
-    from rheo.planar import PlanarSolver
+    from rheo.solvers.planar import PlanarSolver, ray_profiles
     sc = seed_rz(h)
     PlanarSolver(sc).solve(U)                           # compile + warm-up
     solver = PlanarSolver(sc)
     t = time.perf_counter()
     res = solver.solve(U)
     dt = time.perf_counter() - t
-    rays = list(res["rays"].values())
+    rays = list(ray_profiles(res).values())
     ev = np.mean([_rel(ray.r, ray["v"], REF, "v") for ray in rays])
     eg = np.mean([_rel(ray.r, ray["g"], REF, "g") for ray in rays])
-    its = sum(n for _, n in res["mid"].meta["newton"])
-    return res["mid"].meta["numerics"]["dofs"], its, dt, ev, eg
+    its = sum(n for _, n in res.profile.meta["newton"])
+    return res.profile.meta["numerics"]["dofs"], its, dt, ev, eg
 
 
 def taylor_hood(quick=False):

@@ -38,7 +38,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from dem.run import find_liggghts, prepare  # noqa: E402
-from rheo.provenance import atomic_write_text, command, versions  # noqa: E402
+from rheo.core.provenance import atomic_write_text, command, versions  # noqa: E402
 
 SCENE = ROOT / "validation/dem_reference/reference/reference_U054.toml"
 

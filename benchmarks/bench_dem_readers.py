@@ -25,7 +25,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from dem import readers, script  # noqa: E402
-from rheo.provenance import atomic_write_text, command, versions  # noqa: E402
+from rheo.core.provenance import atomic_write_text, command, versions  # noqa: E402
 
 
 def loadtxt_reader(path):

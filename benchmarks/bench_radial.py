@@ -3,7 +3,7 @@ scipy's solve_bvp at equal accuracy, and the FE error-against-cost table.
 
 Case: the seed scene (cooperative, linear mu(I), g = 0 at the walls) at the
 wall stress ratio mu_i that drives the inner wall at U = 0.054 m/s.  The
-"tight reference" is tests/reference_bvp.py at tol 1e-10 (its own error is
+"tight reference" is verification/reference_bvp.py at tol 1e-10 (its own error is
 ~1e-13, checked in tests/test_reference.py).  Errors are relative:
 max |g - g_ref| / max |g_ref| over a dense set of radii (every cell's
 vertices plus 8 points inside it, and 4001 uniform points), and
@@ -33,10 +33,12 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT / "tests"))
-import reference_bvp as rb  # noqa: E402
+sys.path.insert(0, str(ROOT))          # the repository's packages when run as a script
+from verification import reference_bvp as rb  # noqa: E402
 
-from rheo import domain, fluidity, provenance, radial, scene  # noqa: E402
+from rheo.fe import domain, fluidity  # noqa: E402
+from rheo.core import provenance, scene  # noqa: E402
+from rheo.solvers import radial  # noqa: E402
 
 TARGET_ERR = 1e-6
 TARGET_TIME = 5e-3
@@ -122,7 +124,7 @@ def fe_run(case, degree, cells, repeats):
 def fe_split(case, degree, cells, repeats):
     """Where one FE solve spends its time (private attributes of
     FluidityProblem, for diagnosis only)."""
-    from rheo import constitutive as law
+    from rheo import laws as law
     g = case.geo
     dom = domain.radial(g["r_in"], g["r_out"], cells)
     P = fluidity.FluidityProblem(dom, "cooperative", case.params, d=g["d"], rho_s=g["rho_s"],

@@ -70,7 +70,7 @@ def _ring(name: str, R: float, a: float) -> WallRing:
 
 
 def layout(scene, cfg) -> CellLayout:
-    """Cell layout for ``scene`` (a :class:`rheo.scene.Scene`) and ``cfg``
+    """Cell layout for ``scene`` (a :class:`rheo.core.scene.Scene`) and ``cfg``
     (a :class:`dem.config.DemConfig`)."""
     g = scene.geometry
     d, a = cfg.d, math.sqrt(2.0) * cfg.d

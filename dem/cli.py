@@ -8,7 +8,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from rheo.scene import SceneError
+from rheo.core.errors import SceneError
 
 from . import config as configmod
 

@@ -1,8 +1,8 @@
 """The ``[dem]`` table of a scene, validated into a :class:`DemConfig`.
 
 Every key is documented in ``docs/dem.md``.  Validation follows
-:mod:`rheo.scene`: an unknown key, a wrong type or a value out of range raises
-:class:`rheo.scene.SceneError` naming the key, the value and what is allowed.
+:mod:`rheo.core.scene`: an unknown key, a wrong type or a value out of range raises
+:class:`rheo.core.scene.SceneError` naming the key, the value and what is allowed.
 
 Two numerical rules are enforced unless ``override = true``:
 
@@ -20,7 +20,9 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-from rheo.scene import Scene, SceneError, _choice, _no_unknown, _number
+from rheo.core import checks
+from rheo.core.scene import Scene
+from rheo.core.errors import SceneError
 
 from . import contact
 
@@ -141,7 +143,7 @@ class DemConfig:
 
 
 # ----------------------------------------------------------------------------
-# small checkers (the numeric ones come from rheo.scene)
+# small checkers (the numeric ones come from rheo.core.scene)
 # ----------------------------------------------------------------------------
 def _bool(t: dict, where: str, key: str, default: bool) -> bool:
     if key not in t:
@@ -180,11 +182,11 @@ def size_classes(d: float, width: float, n: int = N_SIZE_CLASSES):
 
 def _parse_burst(t: dict, duration: float) -> Burst:
     where = "dem.burst"
-    _no_unknown(t, where, _BURST_KEYS)
-    interval = _number(t, where, "interval", lo=0.0)
-    length = _number(t, where, "length", lo=0.0, hi=duration, hi_open=False)
-    period = _number(t, where, "period", default=duration, lo=0.0)
-    start = _number(t, where, "start", default=0.0, lo=0.0, hi=duration, lo_open=False)
+    checks.no_unknown(t, where, _BURST_KEYS)
+    interval = checks.number(t, where, "interval", lo=0.0)
+    length = checks.number(t, where, "length", lo=0.0, hi=duration, hi_open=False)
+    period = checks.number(t, where, "period", default=duration, lo=0.0)
+    start = checks.number(t, where, "start", default=0.0, lo=0.0, hi=duration, lo_open=False)
     if interval > length:
         raise SceneError(f"[{where}] interval = {interval!r}: must not exceed length = {length!r}")
     if length > period:
@@ -193,10 +195,10 @@ def _parse_burst(t: dict, duration: float) -> Burst:
     s = _subtable(t, where, "slab")
     if s is not None:
         sw = "dem.burst.slab"
-        _no_unknown(s, sw, _SLAB_KEYS)
-        axis = _choice(s, sw, "axis", SLAB_AXES)
-        lo = _number(s, sw, "lo", lo=None)
-        hi = _number(s, sw, "hi", lo=None)
+        checks.no_unknown(s, sw, _SLAB_KEYS)
+        axis = checks.choice(s, sw, "axis", SLAB_AXES)
+        lo = checks.number(s, sw, "lo", lo=None)
+        hi = checks.number(s, sw, "hi", lo=None)
         if hi <= lo:
             raise SceneError(f"[{sw}] hi = {hi!r}: must exceed lo = {lo!r}")
         slab = (axis, float(lo), float(hi))
@@ -229,20 +231,20 @@ def parse_dem(scene: Scene, speed: int | None = None) -> DemConfig:
 
     Parameters
     ----------
-    scene : rheo.scene.Scene
+    scene : rheo.core.scene.Scene
         The scene; its geometry, material and loading enter the derived values.
     speed : int, optional
         Index into ``scene.loading.U`` (needed when the scene lists several speeds).
 
     Raises
     ------
-    rheo.scene.SceneError
+    rheo.core.scene.SceneError
         On an unknown key, a wrong type, a value out of range, a time step above
         20 % of the collision time or ``kn/(p d) < 1e3`` (the last two unless
         ``override = true``).
     """
     t, w = scene.dem, "dem"
-    _no_unknown(t, w, _KEYS)
+    checks.no_unknown(t, w, _KEYS)
     geo, mat = scene.geometry, scene.material
     if geo.depth is None:
         raise SceneError("[geometry] depth: missing (required by the DEM driver)")
@@ -254,21 +256,21 @@ def parse_dem(scene: Scene, speed: int | None = None) -> DemConfig:
                          f"= {1.2 * mat.d!r} (inner wall grains and their backing)")
     U = _pick_speed(scene, speed)
 
-    model = _choice(t, w, "contact", CONTACT_MODELS, default="hooke")
-    kn = float(_number(t, w, "kn", default=1e4, lo=0.0))
-    kt = float(_number(t, w, "kt", default=2.0 / 7.0 * kn, lo=0.0, lo_open=False))
-    e = float(_number(t, w, "restitution", default=0.9, lo=0.0, hi=1.0, hi_open=False))
-    mu = float(_number(t, w, "friction", default=0.1, lo=0.0, lo_open=False))
-    mu_w = float(_number(t, w, "wall_friction", default=mu, lo=0.0, lo_open=False))
-    mu_b = float(_number(t, w, "base_friction", default=0.0, lo=0.0, lo_open=False))
-    width = float(_number(t, w, "polydispersity", default=0.0, lo=0.0, hi=1.0, lo_open=False))
+    model = checks.choice(t, w, "contact", CONTACT_MODELS, default="hooke")
+    kn = float(checks.number(t, w, "kn", default=1e4, lo=0.0))
+    kt = float(checks.number(t, w, "kt", default=2.0 / 7.0 * kn, lo=0.0, lo_open=False))
+    e = float(checks.number(t, w, "restitution", default=0.9, lo=0.0, hi=1.0, hi_open=False))
+    mu = float(checks.number(t, w, "friction", default=0.1, lo=0.0, lo_open=False))
+    mu_w = float(checks.number(t, w, "wall_friction", default=mu, lo=0.0, lo_open=False))
+    mu_b = float(checks.number(t, w, "base_friction", default=0.0, lo=0.0, lo_open=False))
+    width = float(checks.number(t, w, "polydispersity", default=0.0, lo=0.0, hi=1.0, lo_open=False))
     override = _bool(t, w, "override", False)
     gravity = _bool(t, w, "gravity", True)
-    nproc = _number(t, w, "np", default=1, lo=1, lo_open=False, integer=True)
+    nproc = checks.number(t, w, "np", default=1, lo=1, lo_open=False, integer=True)
     if nproc not in NP_ALLOWED:
         raise SceneError(f"[dem] np = {nproc!r}: allowed: {', '.join(map(str, NP_ALLOWED))} "
                          "(MPI grids the wall wrapping supports)")
-    seed = _number(t, w, "seed", default=DEFAULT_SEED, lo=10000, integer=True)
+    seed = checks.number(t, w, "seed", default=DEFAULT_SEED, lo=10000, integer=True)
     if not _is_prime(seed):
         raise SceneError(f"[dem] seed = {seed!r}: must be a prime (LIGGGHTS), allowed: a prime > 10000")
 
@@ -283,7 +285,7 @@ def parse_dem(scene: Scene, speed: int | None = None) -> DemConfig:
     why = "set override = true to accept"
 
     if "dt" in t:
-        dt = float(_number(t, w, "dt", lo=0.0))
+        dt = float(checks.number(t, w, "dt", lo=0.0))
         derived = False
         if dt > dt_max * (1 + 1e-12) and not override:
             raise SceneError(
@@ -303,15 +305,15 @@ def parse_dem(scene: Scene, speed: int | None = None) -> DemConfig:
             f"d = {mat.d!r} m; allowed: >= {MIN_STIFFNESS_RATIO:.0e}, i.e. kn >= "
             f"{MIN_STIFFNESS_RATIO * scene.loading.p * mat.d:.4g} N/m ({why})")
 
-    duration = float(_number(t, w, "duration", lo=0.0))
-    settle = float(_number(t, w, "settle_time", default=0.05, lo=0.0))
-    load = float(_number(t, w, "load_time", default=0.02, lo=0.0))
-    snap = float(_number(t, w, "snapshot_interval", default=duration / 10, lo=0.0,
+    duration = float(checks.number(t, w, "duration", lo=0.0))
+    settle = float(checks.number(t, w, "settle_time", default=0.05, lo=0.0))
+    load = float(checks.number(t, w, "load_time", default=0.02, lo=0.0))
+    snap = float(checks.number(t, w, "snapshot_interval", default=duration / 10, lo=0.0,
                          hi=duration, hi_open=False))
-    cont = float(_number(t, w, "contact_interval", default=snap, lo=0.0,
+    cont = float(checks.number(t, w, "contact_interval", default=snap, lo=0.0,
                          hi=duration, hi_open=False))
-    rest = float(_number(t, w, "restart_interval", default=duration / 10, lo=0.0))
-    thermo = float(_number(t, w, "thermo_interval",
+    rest = float(checks.number(t, w, "restart_interval", default=duration / 10, lo=0.0))
+    thermo = float(checks.number(t, w, "thermo_interval",
                            default=min(duration / 1000, load / 20, settle / 20), lo=0.0))
     for key, val in (("duration", duration), ("settle_time", settle), ("load_time", load),
                      ("snapshot_interval", snap), ("contact_interval", cont),
@@ -323,12 +325,12 @@ def parse_dem(scene: Scene, speed: int | None = None) -> DemConfig:
         raise SceneError(f"[dem.burst] interval = {burst.interval!r}: shorter than the time "
                          f"step dt = {dt:.4g} s")
 
-    fill = float(_number(t, w, "fill_fraction", default=0.6, lo=0.0, hi=0.74))
-    tol = float(_number(t, w, "plate_tolerance", default=0.05, lo=0.0, hi=1.0))
-    skin = float(_number(t, w, "skin", default=0.5 * mat.d, lo=0.0, hi=2 * mat.d, hi_open=False))
-    servo = float(_number(t, w, "servo_ratio", default=3.0 / kn, lo=0.0))
+    fill = float(checks.number(t, w, "fill_fraction", default=0.6, lo=0.0, hi=0.74))
+    tol = float(checks.number(t, w, "plate_tolerance", default=0.05, lo=0.0, hi=1.0))
+    skin = float(checks.number(t, w, "skin", default=0.5 * mat.d, lo=0.0, hi=2 * mat.d, hi_open=False))
+    servo = float(checks.number(t, w, "servo_ratio", default=3.0 / kn, lo=0.0))
     vmax_allowed = skin / (2.0 * dt)
-    vmax = float(_number(t, w, "plate_vmax", default=min(0.1, 0.5 * vmax_allowed), lo=0.0))
+    vmax = float(checks.number(t, w, "plate_vmax", default=min(0.1, 0.5 * vmax_allowed), lo=0.0))
     if vmax >= vmax_allowed:
         raise SceneError(f"[dem] plate_vmax = {vmax!r}: must be below skin/(2 dt) = "
                          f"{vmax_allowed:.4g} m/s")

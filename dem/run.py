@@ -40,8 +40,8 @@ from pathlib import Path
 
 import numpy as np
 
-from rheo import provenance, scene as scenemod
-from rheo.provenance import atomic_write_text, umask_mode
+from rheo.core import provenance, scene as scenemod
+from rheo.core.provenance import atomic_write_text, umask_mode
 
 from . import config as configmod
 from . import script as scriptmod

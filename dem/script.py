@@ -407,7 +407,7 @@ def build(scene, cfg: DemConfig) -> Inputs:
 
     Parameters
     ----------
-    scene : rheo.scene.Scene
+    scene : rheo.core.scene.Scene
     cfg : dem.config.DemConfig
         From :func:`dem.config.parse_dem`.
 

@@ -22,12 +22,12 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from rheo import scene as scenes  # noqa: E402
-from rheo.axisymmetric import AxisymmetricSolver, shear_zone  # noqa: E402
-from rheo.figures import rz_field  # noqa: E402
-from rheo.profile import compare  # noqa: E402
-from rheo.provenance import atomic_write_text, command, versions  # noqa: E402
-from rheo.radial import RadialSolver  # noqa: E402
+from rheo.core import scene as scenes  # noqa: E402
+from rheo.solvers.rz import AxisymmetricSolver, shear_zone  # noqa: E402
+from rheo.core.figures import rz_field  # noqa: E402
+from rheo.core.profile import compare  # noqa: E402
+from rheo.core.provenance import atomic_write_text, command, versions  # noqa: E402
+from rheo.solvers.radial import RadialSolver  # noqa: E402
 
 HERE = Path(__file__).parent
 FIG = HERE / "figures"
@@ -45,7 +45,7 @@ def annular(lines):
         t = time.perf_counter()
         res = solver.solve(U)
         dt = time.perf_counter() - t
-        mid, ref = res["mid"], radial.solve(U=U)
+        mid, ref = res.profile, radial.solve(U=U).profile
         its = sum(n for _, n in mid.meta["newton"])
         lines.append(f"| {U:g} | {compare(mid, ref, 'v')['rel_l2']:.2e} | {compare(mid, ref, 'g')['rel_l2']:.2e} "
                      f"| {mid.meta['mu_i']:.5f} | {ref.meta['mu_i']:.5f} | {dt:.2f} | {its} |")
@@ -67,9 +67,9 @@ def annular(lines):
 def deck(lines):
     sc = scenes.load(HERE / "henann_kamrin_deck.toml")
     res = AxisymmetricSolver(sc).solve(sc.loading.U[0])
-    rz_field(res["rz"], FIG / "hk_deck_v.png", "v", "Henann-Kamrin annular deck: v_theta")
-    rz_field(res["rz"], FIG / "hk_deck_g.png", "g", "Henann-Kamrin annular deck: fluidity g")
-    mid, top = res["mid"], res["surface"]
+    rz_field(res.profiles["rz"], FIG / "hk_deck_v.png", "v", "Henann-Kamrin annular deck: v_theta")
+    rz_field(res.profiles["rz"], FIG / "hk_deck_g.png", "g", "Henann-Kamrin annular deck: fluidity g")
+    mid, top = res.profile, res.profiles["surface_profile"]
     w = lambda p: (p.r[np.argmax(p["v"] < 0.01 * p["v"][0])] - p.r[0]) / sc.material.d
     lines += ["## 2. Henann-Kamrin annular deck (rough base, gravity, light lid)", "",
               f"Shear band (v > 1 % of U) at mid-depth: {w(mid):.1f} d; under the lid: {w(top):.1f} d "
@@ -86,7 +86,7 @@ def split_bottom(lines, heights):
     for H in heights:
         sc = replace(sc0, geometry=replace(sc0.geometry, depth=H))
         res = AxisymmetricSolver(sc).solve(U)
-        top = res["surface"]
+        top = res.profiles["surface_profile"]
         zone = shear_zone(top.r, top["omega"], Om)
         rows.append((H, zone))
         axes[0].plot(top.r * 1e3, top["omega"] / Om, label=f"H = {H * 1e3:g} mm")
@@ -119,7 +119,7 @@ def regularisations(lines):
     U = sc.loading.U[0]
     nonlocal_sc = sc.with_model("cooperative", A=0.401, fluidity_bc="zero_flux")
     fig, ax = plt.subplots(figsize=(6.5, 3.8))
-    nl = AxisymmetricSolver(replace(nonlocal_sc, numerics=replace(sc.numerics, eps=None))).solve(U)["mid"]
+    nl = AxisymmetricSolver(replace(nonlocal_sc, numerics=replace(sc.numerics, eps=None))).solve(U).profile
     x = lambda p: (p.r - p.r[0]) / sc.material.d
     ax.semilogy(x(nl), nl["v"] / U, "k-", lw=2, label="nonlocal (cooperative)")
     lines += ["## 4. Local mu(I) regularisations against the nonlocal model (seed cell, r-z)", "",
@@ -128,7 +128,7 @@ def regularisations(lines):
     for reg, style in (("bercovier_engelman", "-"), ("papanastasiou", "--"), ("capped", ":")):
         for eps in (1e-3, 1e-4):
             num = replace(sc.numerics, regularisation=reg, eps=eps)
-            prof = AxisymmetricSolver(replace(sc, numerics=num)).solve(U)["mid"]
+            prof = AxisymmetricSolver(replace(sc, numerics=num)).solve(U).profile
             ax.semilogy(x(prof), np.abs(prof["v"]) / U, style, lw=1, label=f"local, {reg}, eps {eps:g}")
             lines.append(f"| {reg} | {eps:g} | {np.interp(10, x(prof), np.abs(prof['v'])) / U:.3e} |")
     ax.set(xlabel="(r - r_in)/d", ylabel="v/U", ylim=(1e-8, 2))
@@ -143,7 +143,7 @@ def regularisations(lines):
 
 def eccentric(lines):
     """Example 5: eccentric Couette cell, planar coupled solver."""
-    from rheo.planar import PlanarSolver
+    from rheo.solvers.planar import PlanarSolver, ray_profiles
     import matplotlib.tri as mtri
     sc = scenes.load(HERE / "eccentric_couette.toml")
     U, d, geo = sc.loading.U[0], sc.material.d, sc.geometry
@@ -151,24 +151,24 @@ def eccentric(lines):
     t = time.perf_counter()
     res = solver.solve(U)
     dt = time.perf_counter() - t
-    prob = res["problem"]
+    prob = res.problem
     conc = replace(sc, geometry=replace(geo, eccentricity=0.0))
-    ref = RadialSolver(conc).solve(U=U)
+    ref = RadialSolver(conc).solve(U=U).profile
     # the same planar solve of the concentric cell: its pressure scatter and
     # ray-to-ray spread are the discretisation floor at this h
     res0 = PlanarSolver(conc).solve(U)
-    p0 = res0["azimuthal"]["p"] - sc.loading.p
-    mu0 = [float(ray["mu"][0]) for ray in res0["rays"].values()]
+    p0 = res0.profiles["azimuthal"]["p"] - sc.loading.p
+    mu0 = [float(ray["mu"][0]) for ray in ray_profiles(res0).values()]
     fig, axes = plt.subplots(1, 3, figsize=(14, 3.8))
     band = {}
-    for ang, ray in res["rays"].items():
+    for ang, ray in ray_profiles(res).items():
         x = (ray.r - geo.r_in) / d
         axes[0].semilogy(x, ray["v"] / U, label=f"ray {ang:g} deg (gap {(ray.r[-1] - geo.r_in) / d:.1f} d)")
         band[ang] = x[np.argmax(ray["v"] < 0.01 * U)]
     axes[0].semilogy((ref.r - ref.r[0]) / d, ref["v"] / U, "k--", lw=1, label="concentric, 1D")
     axes[0].set(xlabel="(rho - r_in)/d, rho from the inner axis", ylabel="v/U", ylim=(1e-6, 2))
     axes[0].legend(fontsize=7)
-    az = res["azimuthal"]
+    az = res.profiles["azimuthal"]
     th = np.rad2deg(az.coords["theta"])
     axes[1].plot(th, az["p"] - sc.loading.p, "C0-")
     axes[1].set(xlabel="angle about the inner axis [deg]", ylabel="p - p_mean at mid-gap [Pa]")
@@ -178,8 +178,8 @@ def eccentric(lines):
     msh = solver.tagged.mesh
     X = msh.geometry.x
     cells = msh.geometry.dofmaps[0]
-    fx, fy = res["fields"]["v_x"], res["fields"]["v_y"]
-    from rheo._dolfinx import dolfinx
+    fx, fy = res.fields["v_x"], res.fields["v_y"]
+    from rheo.fe.backend import dolfinx
     V1 = dolfinx.fem.functionspace(msh, ("Lagrange", 1))
     speed = []
     for f in (fx, fy):
@@ -199,8 +199,8 @@ def eccentric(lines):
     fig.tight_layout()
     fig.savefig(FIG / "eccentric_couette.png", dpi=110)
     plt.close(fig)
-    its = sum(n for _, n in res["mid"].meta["newton"])
-    mu_w = {ang: float(ray["mu"][0]) for ang, ray in res["rays"].items()}
+    its = sum(n for _, n in res.profile.meta["newton"])
+    mu_w = {ang: float(ray["mu"][0]) for ang, ray in ray_profiles(res).items()}
     lines += ["## 5. Eccentric Couette cell (seed material, offset 0.3 gap; planar coupled solver)", "",
               f"{res['mid'].meta['numerics']['dofs']} dofs (P2/P1 Taylor-Hood + P2 log-fluidity, h = gap/10), "
               f"{its} Newton its, {dt:.1f} s. Mean pressure {sc.loading.p:g} Pa imposed; mid-gap pressure "
@@ -209,7 +209,7 @@ def eccentric(lines):
               f"floor): the eccentric variation is only about twice that floor at this h. The concentric wall mu spreads over rays by "
               f"{max(mu0) - min(mu0):.1e}.", "",
               "| ray (deg) | local gap (d) | band v > 1 % U (d) | mu at the inner wall |", "|---|---|---|---|"]
-    for ang, ray in res["rays"].items():
+    for ang, ray in ray_profiles(res).items():
         lines.append(f"| {ang:g} | {(ray.r[-1] - geo.r_in) / d:.2f} | {band[ang]:.2f} | {mu_w[ang]:.4f} |")
     lines += [f"| concentric (1D) | {geo.gap / d:.2f} | "
               f"{((ref.r - ref.r[0]) / d)[np.argmax(ref['v'] < 0.01 * U)]:.2f} | {ref.meta['mu_i']:.4f} |", "",
@@ -222,8 +222,8 @@ def eccentric(lines):
 
 def meridional_inertia(lines):
     """Example 6: full r-z (Taylor-Hood) solve of the seed cell with inertia."""
-    from rheo.axisymmetric import AxisymmetricSolver as AS, _walls
-    from rheo.meridional import MeridionalProblem
+    from rheo.solvers.rz import AxisymmetricSolver as AS, walls as _walls
+    from rheo.fe.meridional import MeridionalProblem
     sc = scenes.load(HERE / "annular_seed_rz.toml")
     base = AS(sc)
     params = dict(sc.model.params)
@@ -244,7 +244,7 @@ def meridional_inertia(lines):
     r = np.linspace(geo.r_in, geo.r_out, 25)[1:-1]
     z = np.linspace(0, geo.depth, 33)[1:-1]
     R, Z = np.meshgrid(r, z, indexing="ij")
-    from rheo.axisymmetric import _sample
+    from rheo.fe.output import sample as _sample
     vals = _sample({k: f[k] for k in ("v_r", "v_z", "v", "p")}, np.column_stack([R.ravel(), Z.ravel()]))
     vr, vz = vals["v_r"].reshape(R.shape), vals["v_z"].reshape(R.shape)
     fig, axes = plt.subplots(1, 2, figsize=(11, 4))

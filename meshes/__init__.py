@@ -2,6 +2,8 @@
 
 Each builder takes SI lengths (m) and returns a :class:`TaggedMesh`; the tag
 names and their fixed ids live in :mod:`meshes.tags`.  See docs/meshes.md.
+May import gmsh, meshio and dolfinx (through :mod:`rheo.fe.backend`, a leaf
+module) only; rheo's solvers import meshes, never the other way round.
 """
 from . import tags
 from .annulus import annulus

@@ -15,7 +15,7 @@ from pathlib import Path
 
 import gmsh
 
-from rheo._dolfinx import MPI, dolfinx
+from rheo.fe.backend import dolfinx, MPI
 
 from .tagged import TaggedMesh
 from .tags import IDS

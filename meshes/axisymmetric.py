@@ -1,7 +1,7 @@
 """2D r-z half-section of an axisymmetric (split-bottom) Couette cell."""
 from __future__ import annotations
 
-from rheo._dolfinx import MPI
+from rheo.fe.backend import MPI
 
 from . import _checks, tags
 from ._gmsh import build, group, samples, size_field

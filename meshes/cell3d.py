@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import math
 
-from rheo._dolfinx import MPI
+from rheo.fe.backend import MPI
 
 from . import _checks, tags
 from ._gmsh import build, group, radius, samples, size_field

@@ -2,7 +2,7 @@
 cylinder's axis is offset from the outer one's."""
 from __future__ import annotations
 
-from rheo._dolfinx import MPI
+from rheo.fe.backend import MPI
 
 from . import _checks
 from .annulus import ring

@@ -4,7 +4,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from rheo._dolfinx import dolfinx
+from rheo.fe.backend import dolfinx
 
 from .tags import CELL_NAMES
 

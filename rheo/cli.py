@@ -1,5 +1,7 @@
 """Command line: ``rheo solve``, ``demo``, ``compare``, ``dem ...``, ``cg ...``, ``validate ...``.
 
+A thin shell over the library (``rheo.sweep``, ``rheo.core``): parse, call,
+print.  The only module of rheo that imports ``dem`` and ``validation``.
 Every command writes CSV profiles (SI units in the header, scene, command
 and versions recorded) and PNG figures of them.
 """
@@ -9,154 +11,23 @@ import argparse
 import sys
 from pathlib import Path
 
-from . import scene as scenes
-from .scene import SceneError
-
-MODELS = scenes.MODELS
-
-
-def _switch_model(sc, name: str):
-    """The scene with another model.  Its parameters are the seed's Table 7.1
-    fits for that model (each model's b is its own fit); only the scene's
-    yield ratio mu_s is kept."""
-    from .seed import DEFAULTS
-    if name == sc.model.name:
-        return sc, []
-    fill = {k: v for k, v in DEFAULTS[name].items() if not (k == "mu_s" and "mu_s" in sc.model.params)}
-    return sc.with_model(name, **fill), sorted(fill)
-
-
-def _cases(sc, U=None, mu_i=None):
-    if U is not None:
-        return [("U", u) for u in U]
-    if mu_i is not None:
-        return [("mu_i", mu_i)]
-    if sc.loading.U is not None:
-        return [("U", u) for u in sc.loading.U]
-    return [("mu_i", sc.loading.mu_i)]
-
-
-def choose_solver(sc, dim: int | None = None) -> tuple[str, str]:
-    """Which solver a scene needs, and why (printed): model only what the scene requires."""
-    choice = sc.numerics.solver
-    ecc = getattr(sc.geometry, "eccentricity", 0.0)
-    if ecc > 0:
-        if dim is not None or choice not in ("auto", "planar"):
-            asked = f"--dim {dim}" if dim is not None else f"[numerics] solver = {choice!r}"
-            raise SceneError(f"{asked}: [geometry] eccentricity = {ecc:g} m needs the planar "
-                             "coupled solver (allowed: solver = 'auto' or 'planar', no --dim)")
-        return "planar", (f"2D in-plane coupled solve (Taylor-Hood + log-fluidity): eccentric inner "
-                          f"cylinder, eccentricity = {ecc:g} m, which the 1D and r-z solvers cannot model")
-    if choice == "planar" and dim is None:
-        return "planar", "[numerics] solver = 'planar'"
-    inertia = getattr(sc.numerics, "inertia", False)
-    if inertia or choice == "meridional":
-        if dim is not None:
-            asked = "inertia = true" if inertia else "solver = 'meridional'"
-            raise SceneError(f"--dim {dim}: [numerics] {asked} needs the full r-z Taylor-Hood "
-                             "solver (no --dim)")
-        if choice == "meridional":
-            return "meridional", ("[numerics] solver = 'meridional'"
-                                  + (", inertia = true" if inertia else ""))
-        return "meridional", ("full r-z Taylor-Hood solve: inertia = true (the centrifugal term "
-                              "drives a meridional flow, which the swirl-only solvers neglect)")
-    if dim == 2:
-        return "annulus", "2D annulus solve, requested with --dim 2"
-    if dim == 1:
-        return "radial", "1D radial solve, requested with --dim 1"
-    if choice != "auto":
-        return choice, f"[numerics] solver = {choice!r}"
-    if sc.boundary.needs_rz or sc.loading.gravity > 0:
-        why = [f"base = {sc.boundary.base}" if sc.boundary.base != "frictionless" else "",
-               f"top = {sc.boundary.top}" if sc.boundary.top != "load" else "",
-               f"gravity = {sc.loading.gravity:g} m/s^2" if sc.loading.gravity > 0 else ""]
-        return "axisymmetric", "r-z coupled solve: " + ", ".join(w for w in why if w)
-    return "radial", "1D radial solve: axisymmetric steady scene with prescribed Couette stress"
+from .core import scene as scenes
+from .core.errors import SceneError
+from .core.scene import MODELS
+from .core.seed import switch_model
 
 
 def solve_scene(sc, out: Path, dim: int | None = None, U=None, mu_i=None, quiet=False):
-    """Solve every loading case of a scene; write profile CSV/PNG; return profiles."""
-    from ._dolfinx import MPI
-    from .figures import overlay, rz_field
-    kind, why = choose_solver(sc, dim)
-    rank0 = MPI.COMM_WORLD.rank == 0       # under mpiexec: one writer, collective solves
-    quiet = quiet or not rank0
-    if MPI.COMM_WORLD.size > 1 and kind not in ("axisymmetric", "meridional", "planar"):
-        why += f" (serial on each of {MPI.COMM_WORLD.size} ranks: the problem is too small to split)"
-    if not quiet:
-        print(f"{sc.name}: {sc.model.name} model, {why}")
-    if kind == "radial":
-        from .radial import RadialSolver
-        solver = RadialSolver(sc)
-    elif kind == "annulus":
-        from .annulus import AnnulusSolver
-        solver = AnnulusSolver(sc)
-    elif kind == "planar":
-        from .planar import PlanarSolver
-        solver = PlanarSolver(sc)
-    elif kind == "meridional":
-        from .axisymmetric import MeridionalSolver, shear_zone
-        solver = MeridionalSolver(sc)
-    else:
-        from .axisymmetric import AxisymmetricSolver, shear_zone
-        solver = AxisymmetricSolver(sc)
-    cases = _cases(sc, U, mu_i)
-    profiles = []
-    for case, value in cases:
-        where = out if len(cases) == 1 else out / f"{case}_{value:g}"
-        title = f"{sc.name}: {sc.model.name}, {case} = {value:g}"
-        if kind in ("axisymmetric", "meridional"):
-            if case != "U":
-                raise SceneError("[loading] mu_i: the r-z solver imposes wall speeds; give U")
-            res = solver.solve(value)
-            prof = res["mid"]
-            if sc.boundary.base == "split":
-                surf = res["surface"]
-                zone = shear_zone(surf.r, surf["omega"], value / sc.geometry.split_radius)
-                prof.meta["shear_zone"] = surf.meta["shear_zone"] = zone
-                if rank0:
-                    surf.to_csv(where / "surface_profile.csv")
-                    surf.plot(where / "surface_profile.png", title=title + " (surface)")
-            if rank0:
-                res["rz"].to_csv(where / "rz.csv")
-                rz_field(res["rz"], where / "rz_v.png", "v", title)
-            solver.write_fields(res["fields"], where / "fields.xdmf")      # collective
-        elif kind == "planar":
-            if case != "U":
-                raise SceneError("[loading] mu_i: the planar solver imposes the wall speed; give U")
-            res = solver.solve(value)
-            prof = res["mid"]
-            if rank0:
-                for ang, ray in res["rays"].items():
-                    ray.to_csv(where / f"ray_{ang:03.0f}deg.csv")
-                res["azimuthal"].to_csv(where / "azimuthal.csv")
-                res["azimuthal"].plot(where / "azimuthal.png", fields=("v", "gammadot", "p"),
-                                      title=title + " (mid-gap)")
-            solver.write_fields(res["fields"], where / "fields.xdmf")      # collective
-        else:
-            prof = solver.solve(**{case: value})
-        prof.meta["title"] = title
-        prof.meta["mpi_ranks"] = MPI.COMM_WORLD.size
-        if rank0:
-            prof.to_csv(where / "profile.csv")
-            prof.plot(where / "profile.png")
-        profiles.append(prof)
-        if not quiet:
-            extra = f", shear zone {prof.meta['shear_zone']}" if "shear_zone" in prof.meta else ""
-            if "u_sec_max" in prof.meta:
-                extra += (f", secondary flow max |(u_r, u_z)| = {prof.meta['u_sec_max']:.3e} m/s, "
-                          f"max |p - p_lith| = {prof.meta['dp_max']:.3e} Pa")
-            print(f"  {case} = {value:g}: mu_i = {prof.meta.get('mu_i')}, U = {prof.meta['U']:.6g} m/s"
-                  f"{extra} -> {where / 'profile.csv'}")
-    if len(cases) > 1 and rank0:
-        overlay(profiles, out / "profiles.png", labels=[f"{k} = {v:g}" for k, v in cases])
-    return profiles
+    """Solve every loading case of a scene and write its files (:func:`rheo.solvers.base.sweep`,
+    printing the choice of solver and one line per case); returns the Results."""
+    from .solvers.base import sweep
+    return sweep(sc, out, dim=dim, U=U, mu_i=mu_i, log=None if quiet else print)
 
 
 def cmd_solve(args) -> int:
     sc = scenes.load(args.scene)
     if args.model:
-        sc, filled = _switch_model(sc, args.model)
+        sc, filled = switch_model(sc, args.model)
         if filled:
             print(f"model {args.model}: parameters {', '.join(filled)} from the seed's Table 7.1 "
                   f"(U = 54 mm/s fit)")
@@ -168,20 +39,20 @@ def cmd_solve(args) -> int:
 def cmd_demo(args) -> int:
     """All four models on the bundled scene, with a comparison figure, then the
     FE-versus-DEM validation report on the bundled reference DEM data."""
-    from .figures import overlay
+    from .core.figures import overlay
     sc = scenes.load(args.scene or scenes.default_path())
     out = Path(args.out)
     rows = []
     by_model = {}
     for name in MODELS:
-        msc, _ = _switch_model(sc, name)
-        profs = solve_scene(msc, out / name, quiet=False)
+        msc, _ = switch_model(sc, name)
+        profs = [res.profile for res in solve_scene(msc, out / name, quiet=False)]
         by_model[name] = profs
         rows += [(name, p.meta["U"], p.meta["mu_i"]) for p in profs]
     for i, U in enumerate(sc.loading.U or ()):
         overlay([by_model[m][i] for m in MODELS], out / f"models_U_{U:g}.png", labels=list(MODELS),
                 fields=("v", "gammadot", "I"), title=f"{sc.name}: the four models at U = {U:g} m/s")
-    from .provenance import atomic_write_text, command, versions
+    from .core.provenance import atomic_write_text, command, versions
     lines = [f"# rheo demo on scene {sc.name}", "", f"command: `{command()}`", "",
              f"versions: {versions()}", "", "| model | U (m/s) | mu_i |", "|---|---|---|"]
     lines += [f"| {m} | {u:.6g} | {'' if mu is None else f'{mu:.6f}'} |" for m, u, mu in rows]
@@ -203,8 +74,9 @@ def cmd_demo(args) -> int:
 
 def cmd_compare(args) -> int:
     """Two profiles of one field on one axis, and their differences printed."""
-    from .figures import compare_figure
-    from .profile import Profile, ProfileError, compare
+    from .core.errors import ProfileError
+    from .core.figures import compare_figure
+    from .core.profile import Profile, compare
     profiles = []
     for path in (args.first, args.second):
         if not Path(path).is_file():
@@ -292,7 +164,7 @@ def _delegate(name):
 
 
 def main(argv=None) -> int:
-    from .provenance import set_command
+    from .core.provenance import set_command
     argv = sys.argv[1:] if argv is None else list(argv)
     set_command(["rheo", *argv])
     if argv and argv[0] in ("dem", "cg", "validate"):

@@ -1,6 +1,6 @@
 import pytest
 
-from rheo import scene
+from rheo.core import scene
 
 
 @pytest.fixture

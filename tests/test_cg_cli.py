@@ -5,12 +5,12 @@ from scipy.spatial import cKDTree
 
 from dem import readers
 from dem.cg import cli
-from rheo.profile import Profile
+from rheo.core.profile import Profile
 
 D = 1.0e-3
 
 
-def _cell(tmp_path, steps=(1000, 2000, 3000), n=1500):
+def make_cell(tmp_path, steps=(1000, 2000, 3000), n=1500):
     rng = np.random.default_rng(0)
     r_in, r_out = 0.010, 0.016
     # glued wall grains: rings of centres d/2 behind the faces
@@ -47,7 +47,7 @@ def _cell(tmp_path, steps=(1000, 2000, 3000), n=1500):
 
 
 def test_cg_writes_profile_with_units_errors_and_provenance(tmp_path, capsys):
-    r_in, r_out = _cell(tmp_path)
+    r_in, r_out = make_cell(tmp_path)
     out = tmp_path / "out"
     rc = cli.cli_cg([str(tmp_path / "snap.*.dump"), "--contacts", str(tmp_path / "contacts.*.dump"),
                      "--bins", "12", "--batches", "3", "--out", str(out)])
@@ -68,7 +68,7 @@ def test_cg_writes_profile_with_units_errors_and_provenance(tmp_path, capsys):
 
 
 def test_cg_rz_grid_and_errors(tmp_path, capsys):
-    _cell(tmp_path, steps=(1000,), n=800)
+    make_cell(tmp_path, steps=(1000,), n=800)
     out = tmp_path / "rz"
     assert cli.cli_cg([str(tmp_path / "snap.*.dump"), "--grid", "rz", "--bins", "6", "--nz", "3",
                        "--walls", "0.010", "0.016", "--out", str(out)]) == 0

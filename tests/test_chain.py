@@ -4,13 +4,13 @@ import json
 
 import numpy as np
 import pytest
-from test_cg_cli import _cell
+from test_cg_cli import make_cell
 from test_dem_liggghts import HAVE_LIGGGHTS, write_scene
 
 from dem import readers
 from dem import run as runmod
 from rheo import cli
-from rheo.profile import Profile
+from rheo.core.profile import Profile
 
 SCENE = """\
 [scene]
@@ -84,7 +84,7 @@ def _cg(tmp_path, dumps, *opts, out="out"):
 
 @pytest.fixture
 def dumps(tmp_path):
-    _cell(tmp_path, steps=STEPS, n=300)
+    make_cell(tmp_path, steps=STEPS, n=300)
     return str(tmp_path / "snap.*.dump")
 
 

@@ -4,8 +4,9 @@ import json
 import numpy as np
 import pytest
 
-from rheo import cli, scene
-from rheo.profile import Profile
+from rheo import cli
+from rheo.core import scene
+from rheo.core.profile import Profile
 
 
 def test_solve_writes_profile_with_units_and_provenance(tmp_path, capsys):

@@ -3,7 +3,8 @@ import numpy as np
 import pytest
 import ufl
 
-from rheo import constitutive as law, kinematics
+from rheo import laws as law
+from rheo.laws import couette as kinematics
 
 MU_S, B, DMU, I0 = 0.26, 1.38, 0.3, 0.28
 D, RHO, P = 0.44e-3, 1050.0, 2000.0

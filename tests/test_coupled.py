@@ -9,10 +9,12 @@ import pytest
 import ufl
 
 import meshes
-from rheo import axisymmetric, constitutive as law, coupled, radial
-from rheo._dolfinx import dolfinx
-from rheo.fluidity import SolverError
-from rheo.profile import compare
+from rheo.solvers import radial, rz
+from rheo import laws as law
+from rheo.fe import conditions, swirl
+from rheo.fe.backend import dolfinx
+from rheo.core.errors import SolverError
+from rheo.core.profile import compare
 
 R_IN, R_OUT, DEPTH = 16.44e-3, 23.21e-3, 4.4e-3
 D, RHO, P = 0.44e-3, 1050.0, 2000.0
@@ -29,7 +31,7 @@ def exact_fields(r, z, lib=ufl):
 
 def mms_errors(h, degree):
     tm = meshes.axisymmetric(R_IN, R_OUT, DEPTH, h)
-    load = coupled.Load(P, DEPTH, RHO)
+    load = conditions.Load(P, DEPTH, RHO)
 
     def f_u(r, z):
         u, g = exact_fields(r, z)
@@ -44,9 +46,9 @@ def mms_errors(h, degree):
         k = law.inv_xi_squared(mu, PARAMS["mu_s"], PARAMS["A"], D)
         return -lap + k * (g - law.g_local(mu, P, RHO, D, PARAMS))
 
-    walls = coupled.Walls({name: (lambda X: exact_fields(X[0], X[1], np)[0])
+    walls = conditions.Walls({name: (lambda X: exact_fields(X[0], X[1], np)[0])
                            for name in ("inner_wall", "outer_wall", "base", "top")})
-    prob = coupled.SwirlProblem(tm, "cooperative", PARAMS, d=D, load=load, walls=walls, U_ref=U,
+    prob = swirl.SwirlProblem(tm, "cooperative", PARAMS, d=D, load=load, walls=walls, U_ref=U,
                                 degree=degree, eps=1e-12, sources=(f_u, f_g))
     prob.set_initial(lambda r: exact_fields(r, DEPTH / 2, np)[0] * 0.9,
                      lambda r: exact_fields(r, DEPTH / 2, np)[1] * 1.1)
@@ -71,8 +73,8 @@ def test_manufactured_solution_rates_p2():
 def test_degree_1_is_refused():
     tm = meshes.axisymmetric(R_IN, R_OUT, DEPTH, (R_OUT - R_IN) / 4)
     with pytest.raises(ValueError, match="degree"):
-        coupled.SwirlProblem(tm, "cooperative", PARAMS, d=D, load=coupled.Load(P, DEPTH, RHO),
-                             walls=coupled.Walls({"inner_wall": 1.0}), U_ref=U, degree=1)
+        swirl.SwirlProblem(tm, "cooperative", PARAMS, d=D, load=conditions.Load(P, DEPTH, RHO),
+                             walls=conditions.Walls({"inner_wall": 1.0}), U_ref=U, degree=1)
 
 
 def _seed_rz(seed_scene, **numerics):
@@ -84,19 +86,19 @@ def _seed_rz(seed_scene, **numerics):
 
 def test_rz_reproduces_1d_prescribed_stress(seed_scene):
     sc = _seed_rz(seed_scene)
-    res = axisymmetric.AxisymmetricSolver(sc).solve(0.054)
-    ref = radial.RadialSolver(sc).solve(U=0.054)
-    assert compare(res["mid"], ref, "v")["rel_l2"] < 2e-3
-    assert compare(res["mid"], ref, "g")["rel_l2"] < 2e-3
-    assert res["mid"].meta["mu_i"] == pytest.approx(ref.meta["mu_i"], rel=1e-2)
+    res = rz.AxisymmetricSolver(sc).solve(0.054)
+    ref = radial.RadialSolver(sc).solve(U=0.054).profile
+    assert compare(res.profile, ref, "v")["rel_l2"] < 2e-3
+    assert compare(res.profile, ref, "g")["rel_l2"] < 2e-3
+    assert res.profile.meta["mu_i"] == pytest.approx(ref.meta["mu_i"], rel=1e-2)
     # frictionless base and lid, uniform pressure: the flow does not depend on z
-    assert compare(res["surface"], res["mid"], "v")["rel_l2"] < 1e-3   # unstructured mesh
+    assert compare(res.profiles["surface_profile"], res.profile, "v")["rel_l2"] < 1e-3   # unstructured mesh
 
 
 def test_insensitive_to_regularisation_once_small(seed_scene):
     """The fluidity floor and shear-rate floor change the result by ~eps
     (relative): linear convergence as eps -> 0, 1e-6 relative at the default 1e-8."""
-    mids = [axisymmetric.AxisymmetricSolver(_seed_rz(seed_scene, eps=eps)).solve(0.054)["mid"]
+    mids = [rz.AxisymmetricSolver(_seed_rz(seed_scene, eps=eps)).solve(0.054).profile
             for eps in (1e-4, 1e-6, 1e-8, 1e-11)]
     diffs = [compare(m, mids[-1], "v")["rel_l2"] for m in mids[:-1]]
     assert diffs[2] < 5e-6, diffs
@@ -112,47 +114,47 @@ def test_local_regularisations_and_creep_only_nonlocal(seed_scene, reg):
     v_loc = []
     for eps in (1e-4, 1e-5):
         loc = _seed_rz(seed_scene, regularisation=reg, eps=eps).with_model("local")
-        v_loc.append(axisymmetric.AxisymmetricSolver(loc).solve(0.054)["mid"])
-    ref = radial.RadialSolver(replace(loc, numerics=seed_scene.numerics)).solve(U=0.054)
+        v_loc.append(rz.AxisymmetricSolver(loc).solve(0.054).profile)
+    ref = radial.RadialSolver(replace(loc, numerics=seed_scene.numerics)).solve(U=0.054).profile
     r_c = ref.r[np.argmax(ref["gammadot"] <= 0)]                  # local yield radius
     flowing = v_loc[1].r < ref.r[0] + 0.5 * (r_c - ref.r[0])
     assert compare(v_loc[1], ref, "v", mask=flowing)["rel_l2"] < 0.02
     creep = [abs(np.interp(r_creep, p.r, p["v"])) for p in v_loc]
     assert creep[1] < 0.2 * creep[0], creep                        # artefact ~ eps
-    v_nl = axisymmetric.AxisymmetricSolver(_seed_rz(seed_scene)).solve(0.054)["mid"]
+    v_nl = rz.AxisymmetricSolver(_seed_rz(seed_scene)).solve(0.054).profile
     assert np.interp(r_creep, v_nl.r, v_nl["v"]) > 100 * creep[1]
 
 
 @pytest.mark.parametrize("U_wall", [1e-5, 1.0])
 def test_extreme_wall_speeds(seed_scene, U_wall):
-    res = axisymmetric.AxisymmetricSolver(_seed_rz(seed_scene)).solve(U_wall)
-    assert all(np.all(np.isfinite(v)) for v in res["mid"].fields.values())
-    assert res["mid"]["v"][0] == pytest.approx(U_wall, rel=1e-9)
+    res = rz.AxisymmetricSolver(_seed_rz(seed_scene)).solve(U_wall)
+    assert all(np.all(np.isfinite(v)) for v in res.profile.fields.values())
+    assert res.profile["v"][0] == pytest.approx(U_wall, rel=1e-9)
 
 
 def test_clear_errors(seed_scene):
     tm = meshes.axisymmetric(R_IN, R_OUT, DEPTH, (R_OUT - R_IN) / 4)
-    load = coupled.Load(P, DEPTH, RHO)
+    load = conditions.Load(P, DEPTH, RHO)
     with pytest.raises(ValueError, match="zero_flux"):
-        coupled.SwirlProblem(tm, "cooperative", {**PARAMS, "fluidity_bc": "zero"}, d=D, load=load,
-                             walls=coupled.Walls({"inner_wall": 1.0}), U_ref=U)
+        swirl.SwirlProblem(tm, "cooperative", {**PARAMS, "fluidity_bc": "zero"}, d=D, load=load,
+                             walls=conditions.Walls({"inner_wall": 1.0}), U_ref=U)
     with pytest.raises(ValueError, match="regularisation"):
-        coupled.SwirlProblem(tm, "local", PARAMS, d=D, load=load, walls=coupled.Walls({"inner_wall": 1.0}),
+        swirl.SwirlProblem(tm, "local", PARAMS, d=D, load=load, walls=conditions.Walls({"inner_wall": 1.0}),
                              U_ref=U, regularisation="none")
     with pytest.raises(ValueError, match="bocquet"):
-        axisymmetric.AxisymmetricSolver(_seed_rz(seed_scene).with_model(
+        rz.AxisymmetricSolver(_seed_rz(seed_scene).with_model(
             "bocquet", r_w=1e-3, delta_B=1e-3, beta=1.2))
 
 
 def test_non_convergence_reports_history(seed_scene, monkeypatch):
     """When no Newton solve converges, the error carries the residual history."""
-    prob = axisymmetric.AxisymmetricSolver(_seed_rz(seed_scene)).problem(0.054)
+    prob = rz.AxisymmetricSolver(_seed_rz(seed_scene)).problem(0.054)
 
     def failing(label):
         prob.history.append((label, [1.0, 0.5]))
         return False, [1.0, 0.5]
 
-    monkeypatch.setattr(prob, "_newton", failing)
+    monkeypatch.setattr(prob.driver, "step", failing)
     with pytest.raises(SolverError, match=r"residual history: \[1.000e\+00, 5.000e-01\]"):
         prob.solve(max_steps=2)
 
@@ -162,9 +164,9 @@ def test_barker_gray_partial_regularisation(seed_scene):
     the Jop local solution."""
     I0 = 0.1
     sc = _seed_rz(seed_scene, regularisation="barker_gray").with_model("local", mu_I="jop", dmu=0.3, I0=I0)
-    prof = axisymmetric.AxisymmetricSolver(sc).solve(0.17)["mid"]
+    prof = rz.AxisymmetricSolver(sc).solve(0.17).profile
     assert all(np.all(np.isfinite(v)) for v in prof.fields.values())
-    ref = radial.RadialSolver(replace(sc, numerics=seed_scene.numerics)).solve(U=0.17)
+    ref = radial.RadialSolver(replace(sc, numerics=seed_scene.numerics)).solve(U=0.17).profile
     fast = np.interp(prof.r, ref.r, ref["I"]) > 1.5 * 0.1 * I0                # above I_N = I0/10
     assert fast.sum() > 5
     assert compare(prof, ref, "gammadot", mask=fast)["rel_l2"] < 0.05
@@ -173,24 +175,24 @@ def test_barker_gray_partial_regularisation(seed_scene):
 def test_free_surface_split_bottom_converges():
     """p -> 0 at a free surface (split-bottom cell, coarse mesh): finite fields,
     a shear zone near the split that widens upwards."""
-    from rheo import scene as scenes
+    from rheo.core import scene as scenes
     sc = scenes.load(Path(__file__).resolve().parents[1] / "examples" / "split_bottom.toml")
     sc = replace(sc, geometry=replace(sc.geometry, depth=0.01),
                  numerics=replace(sc.numerics, h=4e-3, h_wall=1e-3))
-    res = axisymmetric.AxisymmetricSolver(sc).solve(sc.loading.U[0])
-    top = res["surface"]
+    res = rz.AxisymmetricSolver(sc).solve(sc.loading.U[0])
+    top = res.profiles["surface_profile"]
     assert all(np.all(np.isfinite(v)) for k, v in top.fields.items() if k != "I")
-    zone = axisymmetric.shear_zone(top.r, top["omega"], sc.loading.U[0] / sc.geometry.split_radius)
+    zone = rz.shear_zone(top.r, top["omega"], sc.loading.U[0] / sc.geometry.split_radius)
     assert 0.075 < zone["R_c"] < 0.086 and 0 < zone["W"] < 0.02
 
 
 def test_small_A_approaches_local(seed_scene):
     """A -> 0: the nonlocal solution tends to the local one where it flows."""
     sc = _seed_rz(seed_scene)
-    loc = radial.RadialSolver(replace(sc.with_model("local"), numerics=seed_scene.numerics)).solve(U=0.054)
+    loc = radial.RadialSolver(replace(sc.with_model("local"), numerics=seed_scene.numerics)).solve(U=0.054).profile
     errs = []
     for A in (0.4, 0.1):
-        prof = axisymmetric.AxisymmetricSolver(sc.with_model("cooperative", A=A)).solve(0.054)["mid"]
+        prof = rz.AxisymmetricSolver(sc.with_model("cooperative", A=A)).solve(0.054).profile
         assert all(np.all(np.isfinite(v)) for v in prof.fields.values())
         near = prof.r < prof.r[0] + 2 * sc.material.d
         errs.append(compare(prof, loc, "v", mask=near)["rel_l2"])

@@ -2,7 +2,7 @@
 import pytest
 
 from dem.cli import cli_dem
-from rheo import scene
+from rheo.core import scene
 
 
 def test_help(capsys):

@@ -4,8 +4,8 @@ import math
 import pytest
 
 from dem import config, contact
-from rheo import scene
-from rheo.scene import SceneError
+from rheo.core import scene
+from rheo.core.errors import SceneError
 
 BASE = {
     "geometry": {"r_in": 6.22e-3, "r_out": 12.82e-3, "depth": 2.64e-3},

@@ -5,7 +5,7 @@ import re
 import pytest
 
 from dem import cell, config, script
-from rheo import scene
+from rheo.core import scene
 
 DATA = {
     "geometry": {"r_in": 6.22e-3, "r_out": 12.82e-3, "depth": 2.64e-3},

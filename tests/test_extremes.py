@@ -2,8 +2,8 @@
 import numpy as np
 import pytest
 
-from rheo import radial
-from rheo.imposed import SpeedError
+from rheo.solvers import radial
+from rheo.core.errors import SpeedError
 
 MODELS = {
     "cooperative": {},
@@ -22,7 +22,7 @@ def test_mu_i_to_yield_from_above(seed_scene):
     mu_s = seed_scene.model["mu_s"]
     speeds = []
     for eps in (1e-2, 1e-4, 1e-8, 1e-12, 0.0, -1e-3):
-        prof = solver.solve(mu_i=mu_s * (1 + eps))
+        prof = solver.solve(mu_i=mu_s * (1 + eps)).profile
         assert finite(prof) and np.all(prof["g"] >= -1e-12 * max(1, prof["g"].max()))
         speeds.append(prof["v"][0])
     assert all(a > b for a, b in zip(speeds[:4], speeds[1:4]))   # slower towards yield
@@ -34,13 +34,13 @@ def test_jop_near_saturation(seed_scene):
     solver = radial.RadialSolver(sc)
     prev = 0.0
     for frac in (0.5, 0.9, 0.999, 1 - 1e-7):
-        prof = solver.solve(mu_i=0.26 + 0.3 * frac)
+        prof = solver.solve(mu_i=0.26 + 0.3 * frac).profile
         assert finite(prof) and prof["v"][0] > prev
         prev = prof["v"][0]
     with pytest.raises(ValueError, match="saturation"):
         solver.solve(mu_i=0.26 + 0.3)
     with pytest.raises(SpeedError, match="faster"):      # beyond what the law can give
-        radial.RadialSolver(sc.with_model("local")).solve(U=1e9)
+        radial.RadialSolver(sc.with_model("local")).solve(U=1e9).profile
 
 
 @pytest.mark.parametrize("model", MODELS)
@@ -48,7 +48,7 @@ def test_wall_speed_from_1e_5_to_1(seed_scene, model):
     solver = radial.RadialSolver(seed_scene.with_model(model, **MODELS[model]))
     last_mu = 0.0
     for U in (1e-5, 1e-3, 0.054, 1.0):
-        prof = solver.solve(U=U)
+        prof = solver.solve(U=U).profile
         assert finite(prof)
         assert prof["v"][0] == pytest.approx(U, rel=1e-8)
         assert np.all(np.diff(prof["omega"]) <= 1e-15 * abs(prof["omega"][0]))  # omega falls outwards
@@ -62,7 +62,7 @@ def test_cooperativity_amplitude_from_0_1_to_2(seed_scene):
     (relative to its peak) and lowers the peak below the local value."""
     outer, peak = [], []
     for A in (0.1, 0.3, 1.0, 2.0):
-        prof = radial.RadialSolver(seed_scene.with_model("cooperative", A=A)).solve(mu_i=0.33)
+        prof = radial.RadialSolver(seed_scene.with_model("cooperative", A=A)).solve(mu_i=0.33).profile
         assert finite(prof) and prof["g"].min() >= 0
         outer.append(np.interp(21e-3, prof.r, prof["g"]) / prof["g"].max())
         peak.append(prof["g"].max())
@@ -75,8 +75,8 @@ def test_mesh_sizes_from_10_to_1e4_cells(seed_scene, cells):
     from dataclasses import replace
     sc = replace(seed_scene, numerics=replace(seed_scene.numerics, cells=cells, degree=1))
     fine = replace(seed_scene, numerics=replace(seed_scene.numerics, cells=400, degree=3))
-    v = radial.RadialSolver(sc).solve(mu_i=0.33)["v"][0]
-    v_ref = radial.RadialSolver(fine).solve(mu_i=0.33)["v"][0]
+    v = radial.RadialSolver(sc).solve(mu_i=0.33).profile["v"][0]
+    v_ref = radial.RadialSolver(fine).solve(mu_i=0.33).profile["v"][0]
     assert np.isfinite(v)
     assert abs(v / v_ref - 1) < 5.0 / cells**2 + 1e-9
 
@@ -86,9 +86,9 @@ def test_gradient_expansion_no_flow_warns_and_non_convergence_raises(seed_scene)
     A Newton solve that cannot converge raises with its residual history."""
     sc = seed_scene.with_model("gradient_expansion", b=0.956, nu_l=1.0, fluidity_bc="zero_flux")
     with pytest.warns(RuntimeWarning, match="no flow"):
-        radial.RadialSolver(sc).solve(mu_i=0.27)
+        radial.RadialSolver(sc).solve(mu_i=0.27).profile
     solver = radial.RadialSolver(seed_scene.with_model("gradient_expansion", b=0.956, nu_l=0.243))
     solver.fe._snes.setTolerances(max_it=1)
-    from rheo.fluidity import SolverError
+    from rheo.core.errors import SolverError
     with pytest.raises(SolverError, match="residual history: \\[[0-9]"):
         solver.solve(mu_i=0.33)

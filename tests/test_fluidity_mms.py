@@ -9,8 +9,9 @@ import numpy as np
 import pytest
 import ufl
 
-from rheo import constitutive as law, domain, fluidity
-from rheo._dolfinx import dolfinx
+from rheo import laws as law
+from rheo.fe import domain, fluidity
+from rheo.fe.backend import dolfinx
 
 R_IN, R_OUT, D, RHO, P = 16.44e-3, 23.21e-3, 0.44e-3, 1050.0, 2000.0
 H = R_OUT - R_IN

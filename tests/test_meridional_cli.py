@@ -1,4 +1,4 @@
-"""Scene and CLI route to the full r-z Taylor-Hood solver (rheo.meridional):
+"""Scene and CLI route to the full r-z Taylor-Hood solver (rheo.fe.meridional):
 [numerics] solver = "meridional" and inertia, the solver choice and its
 reason, refused combinations, and `rheo solve` outputs against the swirl-only
 r-z route."""
@@ -7,10 +7,11 @@ import tomllib
 import numpy as np
 import pytest
 
-from rheo import cli, scene
-from rheo.cli import choose_solver
-from rheo.profile import Profile
-from rheo.scene import SceneError
+from rheo import cli
+from rheo.core import scene
+from rheo.solvers.base import choose as choose_solver
+from rheo.core.profile import Profile
+from rheo.core.errors import SceneError
 
 U = 0.054
 # the seed cell (rheo/scenes/couette_seed.toml) at half depth on a coarse mesh

@@ -7,7 +7,7 @@ import pytest
 
 import meshes
 from meshes import tags
-from rheo._dolfinx import MPI, dolfinx, ufl
+from rheo.fe.backend import dolfinx, MPI, ufl
 
 comm = MPI.COMM_WORLD
 

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import pytest
 
-from rheo.profile import Profile, compare
+from rheo.core.profile import compare, Profile
 
 ROOT = Path(__file__).resolve().parents[1]
 BIN = Path(sys.executable).parent

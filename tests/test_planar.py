@@ -1,4 +1,4 @@
-"""In-plane coupled annulus (rheo.planar): concentric cell against the 1D
+"""In-plane coupled annulus (rheo.solvers.planar): concentric cell against the 1D
 radial solver with observed rate in h, the mean-pressure condition, the
 eccentric cell (symmetry, solver choice, scene validation) and 2 MPI ranks
 equal to serial."""
@@ -13,13 +13,13 @@ import pytest
 import ufl
 
 import meshes
-from rheo import scene as scenes
-from rheo._dolfinx import dolfinx
-from rheo.cli import choose_solver
-from rheo.planar import PlanarSolver
-from rheo.profile import Profile, compare
-from rheo.radial import RadialSolver
-from rheo.scene import SceneError
+from rheo.core import scene as scenes
+from rheo.fe.backend import dolfinx
+from rheo.solvers.base import choose as choose_solver
+from rheo.solvers.planar import PlanarSolver, ray_profiles
+from rheo.core.profile import compare, Profile
+from rheo.solvers.radial import RadialSolver
+from rheo.core.errors import SceneError
 
 ROOT = Path(__file__).resolve().parents[1]
 BIN = Path(sys.executable).parent
@@ -33,7 +33,7 @@ def seed():
 
 @pytest.fixture(scope="module")
 def reference(seed):
-    return RadialSolver(replace(seed, numerics=replace(seed.numerics, degree=3, cells=800))).solve(U=U)
+    return RadialSolver(replace(seed, numerics=replace(seed.numerics, degree=3, cells=800))).solve(U=U).profile
 
 
 def _rel(prof, ref, name):
@@ -57,8 +57,8 @@ def test_concentric_matches_1d_with_rate(seed, reference):
     for n in (4, 8):
         sc = replace(seed, numerics=replace(seed.numerics, h=seed.geometry.gap / n))
         res = PlanarSolver(sc).solve(U)
-        prob = res["problem"]
-        rays = res["rays"].values()               # errors averaged over the angles
+        prob = res.problem
+        rays = ray_profiles(res).values()               # errors averaged over the angles
         errs.append([np.mean([_rel(ray, reference, f) for ray in rays]) for f in ("v", "g")])
         assert max(np.max(np.abs(ray["v_r"])) for ray in rays) < 3e-3 * U   # no radial flow (discretisation only)
         assert _mean_pressure(prob) == pytest.approx(seed.loading.p, rel=1e-8)
@@ -81,21 +81,21 @@ def eccentric(seed):
 def test_eccentric_cell(eccentric, seed, reference):
     """Mirror symmetry about the x axis, mean pressure = p, the creep tail
     cut short on the narrow side, and the inner wall driven at U."""
-    az = eccentric["azimuthal"]
+    az = eccentric.profiles["azimuthal"]
     th, v, p = az.coords["theta"], az["v"], az["p"]
     mirror = (-th) % (2 * np.pi)
     assert np.allclose(np.interp(mirror, th, v, period=2 * np.pi), v, rtol=2e-2, atol=1e-3 * U)
-    assert _mean_pressure(eccentric["problem"]) == pytest.approx(seed.loading.p, rel=1e-8)
+    assert _mean_pressure(eccentric.problem) == pytest.approx(seed.loading.p, rel=1e-8)
     assert (p.max() - p.min()) / seed.loading.p < 1e-2
     # the narrow side (0 deg): the resting outer wall 10.75 d away (at 10.4 d) cuts the
     # creep tail below the concentric (1D) one; the wide side (180 deg) follows it longer
     x = 10.4 * seed.material.d
-    narrow, wide = eccentric["rays"][0.0], eccentric["rays"][180.0]
+    narrow, wide = ray_profiles(eccentric)[0.0], ray_profiles(eccentric)[180.0]
     v_1d = np.interp(seed.geometry.r_in + x, reference.r, reference["v"])
     assert np.interp(seed.geometry.r_in + x, narrow.r, narrow["v"]) < 0.6 * v_1d
     assert np.interp(seed.geometry.r_in + x, wide.r, wide["v"]) == pytest.approx(v_1d, rel=0.2)
-    assert eccentric["mid"]["v"][0] == pytest.approx(U, rel=0.02)
-    assert eccentric["mid"].meta["eccentricity"] == pytest.approx(0.3 * seed.geometry.gap)
+    assert eccentric.profile["v"][0] == pytest.approx(U, rel=0.02)
+    assert eccentric.profile.meta["eccentricity"] == pytest.approx(0.3 * seed.geometry.gap)
 
 
 def test_eccentric_mesh_tags_and_checks():
@@ -139,9 +139,9 @@ def test_two_ranks_match_serial(eccentric, seed, tmp_path):
     par = Profile.read_csv(out / "profile.csv")
     assert par.meta["mpi_ranks"] == 2 and (out / "fields.xdmf").exists()
     for name in ("v", "g", "mu", "p"):
-        assert compare(par, eccentric["mid"], name)["rel_l2"] < 1e-8, name
+        assert compare(par, eccentric.profile, name)["rel_l2"] < 1e-8, name
     az = Profile.read_csv(out / "azimuthal.csv")
     # one mid-gap point (15 deg) lies 0.5 um from a cell edge: both cells claim it
     # (collision tolerance) and serial and 2 ranks evaluate it in different cells,
     # extrapolating the P1 pressure over 0.5 um: a 4e-7 relative difference
-    assert np.allclose(az["p"], eccentric["azimuthal"]["p"], rtol=1e-6)
+    assert np.allclose(az["p"], eccentric.profiles["azimuthal"]["p"], rtol=1e-6)

@@ -1,5 +1,5 @@
 """The 1D FE fluidity solvers against independent solve_bvp references
-(:mod:`reference_bvp`): fields to 1e-6 of max|g| in the max norm over the
+(:mod:`verification.reference_bvp`): fields to 1e-6 of max|g| in the max norm over the
 whole gap, inner-wall speeds to 1e-6 relative, for the cooperative model
 (linear and Jop mu(I), both wall conditions, with and without xi_max) and
 the gradient expansion.  About 10 s.
@@ -8,16 +8,14 @@ from __future__ import annotations
 
 import functools
 import math
-import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
 
-sys.path.insert(0, str(Path(__file__).parent))
-import reference_bvp as rb  # noqa: E402
-
-from rheo import domain, fluidity, radial, scene  # noqa: E402
+from verification import reference_bvp as rb
+from rheo.fe import domain, fluidity
+from rheo.solvers import radial
+from rheo.core import scene
 
 SEED = scene.load(scene.default_path())
 GEO = dict(r_in=SEED.geometry.r_in, r_out=SEED.geometry.r_out, d=SEED.material.d,
@@ -113,7 +111,7 @@ def test_reference_balance_and_walls():
     params = cooperative_params("linear", "zero")
     ref = reference("cooperative", _key(params), 0.35)
     from scipy.integrate import quad
-    from rheo import constitutive as law
+    from rheo import laws as law
 
     def integrand(r):
         mu = law.stress_ratio_couette(r, GEO["r_in"], 0.35)
@@ -135,7 +133,7 @@ def test_reference_local_limit():
     """Small cooperativity length (A = 0.05): inside the flowing zone, away
     from the walls and the yield radius, g = g_loc + xi^2 lap(g_loc) + O(xi^4);
     the reference reproduces that first nonlocal correction (sign and size)."""
-    from rheo import constitutive as law
+    from rheo import laws as law
     mu_i = 0.45
     params = dict(cooperative_params("linear", "zero_flux"), A=0.05)
     ref = reference("cooperative", _key(params), mu_i, tol=1e-8)
@@ -220,10 +218,10 @@ def test_comparison_detects_a_wrong_parameter():
 # the scene-level solver
 # ----------------------------------------------------------------------------
 def test_radial_solver_imposed_speed_matches_reference():
-    """RadialSolver(seed).solve(U=0.054) (degree 2, 200 cells as in the scene)
+    """RadialSolver(seed).solve(U=0.054).profile (degree 2, 200 cells as in the scene)
     returns U, and the reference at its mu_i drives the wall at U too."""
     U = 0.054
-    prof = radial.RadialSolver(SEED).solve(U=U)
+    prof = radial.RadialSolver(SEED).solve(U=U).profile
     mu_i = prof.meta["mu_i"]
     assert SEED.model.params["mu_s"] < mu_i < 0.5
     assert abs(prof.meta["U"] / U - 1) <= 1e-8

@@ -4,8 +4,8 @@ import tomllib
 
 import pytest
 
-from rheo import scene
-from rheo.scene import SceneError
+from rheo.core import scene
+from rheo.core.errors import SceneError
 
 
 def base():

@@ -1,4 +1,4 @@
-"""Full axisymmetric r-z (Taylor-Hood) solver, rheo.meridional: manufactured
+"""Full axisymmetric r-z (Taylor-Hood) solver, rheo.fe.meridional: manufactured
 rates, the swirl-only solution as exact solution without inertia, the
 secondary flow with inertia, the pressure floor, errors."""
 import numpy as np
@@ -6,11 +6,11 @@ import pytest
 import ufl
 
 import meshes
-from rheo import coupled
-from rheo._dolfinx import dolfinx
-from rheo.fluidity import SolverError
-from rheo.meridional import Meridional, MeridionalProblem
-from rheo.mixed import StokesFluidity
+from rheo.fe import conditions
+from rheo.fe.backend import dolfinx
+from rheo.core.errors import SolverError
+from rheo.fe.meridional import Meridional, MeridionalProblem
+from rheo.fe.mixed import StokesFluidity
 
 R_IN, R_OUT, DEPTH = 16.44e-3, 23.21e-3, 4.4e-3
 GAP = R_OUT - R_IN
@@ -61,8 +61,8 @@ def test_manufactured_rates_taylor_hood():
 
 def _seed(n=8, gravity=0.0, p_top=P, model="cooperative", **kw):
     tm = meshes.axisymmetric(R_IN, R_OUT, DEPTH, GAP / n)
-    load = coupled.Load(p_top, DEPTH, RHO, gravity=gravity)
-    walls = coupled.Walls({"inner_wall": U / R_IN, "outer_wall": 0.0})
+    load = conditions.Load(p_top, DEPTH, RHO, gravity=gravity)
+    walls = conditions.Walls({"inner_wall": U / R_IN, "outer_wall": 0.0})
     params = PARAMS if model == "cooperative" else {k: PARAMS[k] for k in ("mu_s", "b", "mu_I")}
     return MeridionalProblem(tm, model, params, d=D, load=load, walls=walls, U_ref=U, **kw)
 
@@ -131,8 +131,8 @@ def test_inertia_secondary_flow_scaling():
     out = []
     for u in (0.017, 0.054):
         tm = meshes.axisymmetric(R_IN, R_OUT, DEPTH, GAP / 6)
-        mp = MeridionalProblem(tm, "cooperative", PARAMS, d=D, load=coupled.Load(P, DEPTH, RHO),
-                               walls=coupled.Walls({"inner_wall": u / R_IN, "outer_wall": 0.0}),
+        mp = MeridionalProblem(tm, "cooperative", PARAMS, d=D, load=conditions.Load(P, DEPTH, RHO),
+                               walls=conditions.Walls({"inner_wall": u / R_IN, "outer_wall": 0.0}),
                                U_ref=u, inertia=True)
         mp.solve()
         out.append(mp.secondary())
@@ -151,14 +151,14 @@ def test_non_convergence_raises_with_history(monkeypatch):
 
     mp.swirl_start()
     monkeypatch.setattr(mp, "swirl_start", lambda verbose=False: None)
-    monkeypatch.setattr(mp, "_newton", failing)
+    monkeypatch.setattr(mp.driver, "step", failing)
     with pytest.raises(SolverError, match=r"residual history: \[1.000e\+00, 5.000e-01\]"):
         mp.solve(max_steps=2)
 
 
 def test_clear_errors():
     tm = meshes.axisymmetric(R_IN, R_OUT, DEPTH, GAP / 4)
-    kw = dict(d=D, load=coupled.Load(P, DEPTH, RHO), walls=coupled.Walls({"inner_wall": 1.0}), U_ref=U)
+    kw = dict(d=D, load=conditions.Load(P, DEPTH, RHO), walls=conditions.Walls({"inner_wall": 1.0}), U_ref=U)
     with pytest.raises(ValueError, match="degree"):
         MeridionalProblem(tm, "cooperative", PARAMS, degree=1, **kw)
     with pytest.raises(ValueError, match="zero_flux"):

@@ -8,7 +8,7 @@ import math
 import numpy as np
 import pytest
 
-from rheo.profile import Profile
+from rheo.core.profile import Profile
 from validation import transfer
 from validation.data import CGData, REQUIRED
 from validation.fitting import Fit

@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from rheo.profile import Profile
+from rheo.core.profile import Profile
 from validation import data as vdata, fits
 from validation.cli import cli_validate
 from validation.data import CGData, DataError
@@ -158,10 +158,10 @@ def test_pipeline_and_report(tmp_path, syn):
     for name in ("params.csv", "metrics.csv", "cooperative.png", "stress_ratio.png", "F_phi.png", "xi_mu.png"):
         assert (out / name).stat().st_size > 0
     # the fitted scene runs with the foundation's solver and reproduces the fit
-    from rheo import scene as scenes
-    from rheo.radial import RadialSolver
+    from rheo.core import scene as scenes
+    from rheo.solvers.radial import RadialSolver
     sc = scenes.load(out / "fitted" / "reference_U054_cooperative.toml")
-    prof = RadialSolver(sc).solve(mu_i=sc.loading.mu_i)
+    prof = RadialSolver(sc).solve(mu_i=sc.loading.mu_i).profile
     g_fit = val.results[0].predicted["cooperative"]["g"]
     np.testing.assert_allclose(np.interp(real.r, prof.r, prof["g"]), g_fit, rtol=2e-3, atol=1e-3 * g_fit.max())
 

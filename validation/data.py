@@ -17,7 +17,8 @@ from pathlib import Path
 
 import numpy as np
 
-from rheo.profile import Profile, ProfileError
+from rheo.core.profile import Profile
+from rheo.core.errors import ProfileError
 
 #: columns the fits need, with their SI units
 REQUIRED = {"phi": "1", "v": "m/s", "gammadot": "1/s", "T": "m^2/s^2", "p": "Pa",
@@ -143,7 +144,7 @@ class CGData:
 
 
 def _context_from_scene(path: Path) -> dict:
-    from rheo import scene as scenes
+    from rheo.core import scene as scenes
     sc = scenes.load(path)
     U = sc.loading.U[0] if sc.loading.U else None
     return {"U": U, "r_in": sc.geometry.r_in, "r_out": sc.geometry.r_out, "d": sc.material.d,

@@ -12,18 +12,18 @@ uncertainties).
   :func:`fit_beta` -- beta from the power law between sqrt T and the shear rate.
 * :func:`fit_local` -- the local linear mu(I) law on the yielded points.
 
-Residuals are in log space by default (``objective="linear"``): the profiles
-span two to four decades and a linear objective fits only the peak.
-``objective="linear"`` is the seed's choice (residuals scaled by the data
-maximum).
+Residuals are scaled by the data maximum by default (``objective="linear"``,
+the seed's choice); ``objective="log"`` fits in log space, which weighs the
+tails of profiles that span two to four decades (a linear objective fits
+mostly the peak).
 """
 from __future__ import annotations
 
 import numpy as np
 from scipy.interpolate import UnivariateSpline
 
-from rheo import constitutive as law
-from rheo.fluidity import SolverError
+from rheo import laws as law
+from rheo.core.errors import SolverError
 
 from .data import CGData, DataError
 from .fitting import Fit, FitError, attach_bootstrap, bootstrap, fit
@@ -106,8 +106,8 @@ def estimate_mu_s(data: CGData, mask) -> dict:
     if sel.size >= 3:
         slope, icpt = np.polyfit(mu[sel], k[sel] * data.d**2, 1)
         if slope < 0:
-            out["mu_s"] = float(-icpt / slope)
-            out["A"] = float(1.0 / np.sqrt(-slope))
+            mu_s, A = law.creep_line_parameters(slope, icpt)
+            out["mu_s"], out["A"] = float(mu_s), float(A)
     out.setdefault("mu_s", out["mu_cross"])
     return out
 
@@ -132,7 +132,7 @@ def _nonlocal_fit(data, mask, model, names, x0, lo, hi, fixed, target_name, obje
         except SolverError as err:           # e.g. gradient-expansion Newton at a bad trial point
             failures.append(str(err)[:200])
             return np.full(int(mask.sum()), np.nan)
-        if getattr(nl.fe, "no_flow", False):  # I = 0, the trivial gradient-expansion solution
+        if nl.fe.no_flow:                    # I = 0, the trivial gradient-expansion solution
             return np.full(int(mask.sum()), np.nan)
         return vals
 
@@ -184,7 +184,7 @@ def _multistart(model, residual, x0, lo, hi, names, fixed, predict):
         try:
             f = fit(model, residual, x, lo, hi, names, fixed=fixed)
         except FitError as err:
-            errors.append(str(err))
+            errors.append(err)
             continue
         moved = f.nfev > 2 and np.all(np.isfinite(predict(f.x)))
         if moved and (best is None or f.cost < best.cost):
@@ -192,8 +192,9 @@ def _multistart(model, residual, x0, lo, hi, names, fixed, predict):
         if best is not None and k == 0:
             break                        # the first start worked: no need for more
     if best is None:
-        raise FitError(errors[0] if errors else f"{model}: no start reached a flowing solution "
-                       f"(tried {len(starts)} starts)")
+        if errors:
+            raise FitError(str(errors[0]), on_bound=errors[0].on_bound)
+        raise FitError(f"{model}: no start reached a flowing solution (tried {len(starts)} starts)")
     return best
 
 
@@ -350,7 +351,7 @@ def fit_local(data: CGData, mask, mu_s: float, wall_gap: float = 1.0) -> Fit:
         raise FitError(f"local: {sel.sum()} yielded points (mu > mu_s = {mu_s:.3g}) away from the walls; "
                        "need >= 2")
     mu, I = data["mu"][sel], data["I"][sel]
-    f = fit("local", lambda x: (mu_s + x[0] * I) - mu, (1.0,), (1e-3,), (1e3,), ["b"],
+    f = fit("local", lambda x: law.mu_linear(I, mu_s, x[0]) - mu, (1.0,), (1e-3,), (1e3,), ["b"],
             fixed={"mu_s": mu_s})
     mu_i = measured_mu_i(data, mask)
     p = mean_pressure(data, mask)

@@ -22,7 +22,12 @@ from scipy.optimize import least_squares
 
 
 class FitError(RuntimeError):
-    """The optimiser failed or the optimum is not interior."""
+    """The optimiser failed or the optimum is not interior; ``on_bound`` names
+    the parameters that ended on a bound (empty for other failures)."""
+
+    def __init__(self, message: str, on_bound=()):
+        super().__init__(message)
+        self.on_bound = tuple(on_bound)
 
 
 @dataclass
@@ -90,7 +95,8 @@ def fit(model: str, residual, x0, lower, upper, names, *, fixed=None, x_scale="j
                 if n not in on_bound_ok and (x - a < 1e-6 * s or b - x < 1e-6 * s)]
     if on_bound:
         raise FitError(f"{model}: optimum on the bound of {', '.join(on_bound)} "
-                       f"({dict(zip(names, sol.x))}); the data do not determine it here")
+                       f"({dict(zip(names, sol.x))}); the data do not determine it here",
+                       on_bound=on_bound)
     m, n = sol.fun.size, sol.x.size
     J = sol.jac
     s2 = float(sol.fun @ sol.fun) / max(m - n, 1)

@@ -1,10 +1,11 @@
 """Forward models for fitting: parameters -> predicted fields at the data radii.
 
 Each model is compiled once per data set and re-evaluated for new
-parameters by the optimiser.  The nonlocal models use the foundation's FE
-solver (:class:`rheo.fluidity.FluidityProblem` on the 1D radial domain,
-prescribed Couette stress mu = mu_i r_in^2/r^2), so a fitted model is the
-one ``rheo solve`` runs.  The pressure is the coarse-grained mean pressure
+parameters by the optimiser.  The nonlocal models use the FE problem of
+the 1D solver (:class:`rheo.fe.fluidity.FluidityProblem` on the radial domain,
+prescribed Couette stress mu = mu_i r_in^2/r^2) and its field derivation
+(:meth:`~rheo.fe.fluidity.FluidityProblem.couette_fields`); the local law is
+:func:`rheo.laws.local_fields`: a fitted model is the one ``rheo solve`` runs.  The pressure is the coarse-grained mean pressure
 over the fitted region (the lid servo and the wall layers make it differ
 from the nominal load by a few per cent).
 """
@@ -12,9 +13,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from rheo import constitutive as law, kinematics
-from rheo.domain import evaluate, radial
-from rheo.fluidity import COOPERATIVE, GRADIENT, FluidityProblem
+from rheo import laws as law
+from rheo.fe.domain import evaluate, radial
+from rheo.fe.fluidity import COOPERATIVE, FluidityProblem, GRADIENT
 
 from .data import CGData
 
@@ -40,60 +41,27 @@ class NonlocalModel:
         self.dom = radial(data.r_in, data.r_out, cells)
         self.fe = FluidityProblem(self.dom, model, params, d=data.d, rho_s=data.rho_s, p=p,
                                   degree=degree)
-        pts = np.zeros((data.r.size, 3))
-        pts[:, 0] = data.r
-        self._pts = pts
-
-    def _unknown_at(self, r):
-        pts = np.zeros((np.size(r), 3))
-        pts[:, 0] = np.clip(r, self.data.r_in, self.data.r_out)
-        return evaluate(self.fe.u, pts)[:, 0]
+        self.points = np.zeros((data.r.size, 3))
+        self.points[:, 0] = np.clip(data.r, data.r_in, data.r_out)
 
     def solve(self, **values) -> np.ndarray:
         """Solve with the given parameters (mu_i, A, b, mu_s, nu_l); returns g
         (cooperative) or I (gradient expansion) at the data radii."""
         self.fe.solve(**values)
-        return self._unknown_at(self.data.r)
+        return evaluate(self.fe.u, self.points)[:, 0]
 
     def fields(self, **values) -> dict:
         """g, I, gammadot, mu, v (outer wall at rest) at the data radii."""
-        u = self.solve(**values)
-        d, r_in = self.data, self.data.r_in
-        mu_i = float(self.fe.c["mu_i"].value)
-        mu = law.stress_ratio_couette(d.r, r_in, mu_i)
-        if self.model == COOPERATIVE:
-            gd = mu * u
-
-            def gd_of(s):
-                return law.stress_ratio_couette(s, r_in, mu_i) * self._unknown_at(s)
-        else:
-            gd = law.shear_rate_from_I(u, d.d, self.p, d.rho_s)
-
-            def gd_of(s):
-                return law.shear_rate_from_I(self._unknown_at(s), d.d, self.p, d.rho_s)
-        grid = np.unique(np.concatenate([d.r, [d.r_out]]))
-        v, _ = kinematics.couette_velocity(grid, gd_of)
-        v = np.interp(d.r, grid, v)
-        return {"g": gd / mu, "I": law.inertial_number(gd, d.d, self.p, d.rho_s),
-                "gammadot": gd, "mu": mu, "v": v}
+        self.fe.solve(**values)
+        f = self.fe.couette_fields(self.data.r)
+        return {k: f[k] for k in ("g", "I", "gammadot", "mu", "v")}
 
 
 def local_fields(data: CGData, p: float, mu_s: float, b: float, mu_i: float) -> dict:
     """Local linear mu(I) under the Couette stress: no flow where mu <= mu_s."""
-    r_in = data.r_in
-    params = {"mu_s": mu_s, "b": b}
-
-    def gd_of(s):
-        mu = law.stress_ratio_couette(s, r_in, mu_i)
-        return mu * law.g_local(mu, p, data.rho_s, data.d, params)
-
-    r_c = law.yield_radius(r_in, mu_i, mu_s)
-    grid = np.unique(np.concatenate([data.r, [data.r_out], [r_c] if data.r[0] < r_c < data.r_out else []]))
-    v, _ = kinematics.couette_velocity(grid, gd_of)
-    gd = gd_of(data.r)
-    mu = law.stress_ratio_couette(data.r, r_in, mu_i)
-    return {"g": gd / mu, "I": law.inertial_number(gd, data.d, p, data.rho_s), "gammadot": gd,
-            "mu": mu, "v": np.interp(data.r, grid, v), "r_c": r_c}
+    f = law.local_fields(data.r, r_in=data.r_in, r_out=data.r_out, mu_i=mu_i, p=p, d=data.d,
+                         rho_s=data.rho_s, params={"mu_s": mu_s, "b": b})
+    return {k: f[k] for k in ("g", "I", "gammadot", "mu", "v", "r_c")}
 
 
 def bocquet_sqrt_T(data: CGData, r_w: float, delta_B: float, sqrt_T0: float) -> np.ndarray:
@@ -111,7 +79,7 @@ def bocquet_velocity(data: CGData, r_w: float, delta_B: float, beta: float, U: f
         return (r_in / s) ** 2 * law.bocquet_psi(law.bocquet_sqrt_T(s - r_in, H, r_w, delta_B, 1.0), beta)
 
     grid = np.unique(np.concatenate([[r_in], data.r, [data.r_out], [r_in + r_w] if 0 < r_w < H else []]))
-    v, _ = kinematics.couette_velocity(grid, shape)
+    v, _ = law.couette_velocity(grid, shape)
     return U * np.interp(data.r, grid, v) / v[0]
 
 

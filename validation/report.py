@@ -29,8 +29,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from rheo import constitutive as law  # noqa: E402
-from rheo.provenance import atomic_write_text, command, versions  # noqa: E402
+from rheo import laws as law  # noqa: E402
+from rheo.core.provenance import atomic_write_text, command, versions  # noqa: E402
 
 from . import fits  # noqa: E402
 
@@ -166,7 +166,7 @@ def previous_rows(prow, previous) -> list:
 
 def seed_rows(val) -> list:
     """The seed's Table 7.1 at the speeds of the data sets (nearest within 10 %)."""
-    from rheo.seed import TABLE_7_1
+    from rheo.core.seed import TABLE_7_1
     rows = []
     for r in val.results:
         U = min(TABLE_7_1, key=lambda u: abs(u - r.data.U))

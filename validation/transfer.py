@@ -7,7 +7,7 @@ are carried to another cell, whose velocity profile is only scored, never fitted
     ``mu_i = |T| / (2 pi r_in^2 H p)`` (``p`` its coarse-grained bulk pressure;
     the torque's standard error goes into the band), gives ``v(r)``;
 (b) **imposed wall speed**: ``mu_i`` is solved for so that the model's wall
-    speed is the DEM's (:func:`rheo.imposed.mu_i_for_speed`), which predicts
+    speed is the DEM's (:func:`rheo.solvers.imposed.mu_i_for_speed`), which predicts
     the torque ``T = mu_i 2 pi r_in^2 H p``.
 
 Uncertainty: the fitted parameters are drawn from their Jacobian covariance
@@ -31,8 +31,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from rheo.fluidity import SolverError
-from rheo.imposed import SpeedError, mu_i_for_speed
+from rheo.core.errors import SolverError
+from rheo.core.errors import SpeedError
+from rheo.solvers.imposed import mu_i_for_speed
 
 from .data import CGData, dem_velocity, dem_velocity_se
 from .models import NonlocalModel, bocquet_velocity, local_fields
@@ -108,7 +109,7 @@ class _Forward:
         kw = {k: par[k] for k in (("A", "b", "mu_s") if self.model == "cooperative"
                                   else ("b", "nu_l", "mu_s"))}
         out = self.nl.fields(mu_i=mu_i, **kw)
-        if getattr(self.nl.fe, "no_flow", False):
+        if self.nl.fe.no_flow:
             return np.zeros_like(d.r)
         return out["v"]
 
@@ -280,7 +281,7 @@ def write(preds: list, cell: Cell, out) -> "Path":
     """transfer.csv, transfer.md and transfer.png in ``out``."""
     from pathlib import Path
 
-    from rheo.provenance import atomic_write_text, header_lines
+    from rheo.core.provenance import atomic_write_text, header_lines
     out = Path(out)
     d = cell.data
     cols = ["source", "declared", "model", "params", "log10_rms_a", "dlnv_dmui", "mu_i_imposed",

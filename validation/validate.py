@@ -30,8 +30,8 @@ from . import fits
 from .data import CGData, dem_velocity, region_mask
 from .fitting import FitError
 from .models import bocquet_velocity
+from rheo.core.scene import MODELS
 
-MODELS = ("local", "bocquet", "gradient_expansion", "cooperative")
 
 
 @dataclass
@@ -86,7 +86,8 @@ def _nonlocal_with_fallback(res: SpeedResult, model: str, mu_s: float, b_held, o
         f = fits.fit_nonlocal(d, m, model, mu_s, **kw)
     except FitError as err:
         b_value, b_source = b_held
-        if b_value is None or "bound of b" not in str(err):
+        # the fallback, as before: b is the first fitted parameter on its bound
+        if b_value is None or err.on_bound[:1] != ("b",):
             raise
         prof = fits.cost_profile(d, m, model, mu_s, "b", np.geomspace(0.03, 10, 7),
                                  objective=opts["objective"], fluidity_bc=opts["fluidity_bc"],

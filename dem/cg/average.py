@@ -53,7 +53,7 @@ def _as_snapshots(data):
 def coarse_grain(data, coords, w, *, cutoff=3.0, shape="sphere", normalisation="exact",
                  d=None, rho_s=None, fluctuation="particle", contact_method="line", n_sub=1,
                  n_batches=10, include=None, diagnose=True, meta=None, batches_out=None):
-    """Coarse-grain one snapshot or a time series into a :class:`rheo.profile.Profile`.
+    """Coarse-grain one snapshot or a time series into a :class:`rheo.core.profile.Profile`.
 
     Parameters
     ----------
@@ -91,7 +91,7 @@ def coarse_grain(data, coords, w, *, cutoff=3.0, shape="sphere", normalisation="
         Fields with ``<name>_se`` columns; metadata lists the method and
         the balance diagnostics.
     """
-    from rheo.profile import Profile
+    from rheo.core.profile import Profile
     snaps = [data] if isinstance(data, (Snapshot, dict)) else data
     kernel = Gaussian(w, cutoff, dim=coords.dim, shape=shape, normalisation=normalisation)
     moms = []
@@ -152,7 +152,7 @@ def batches_profile(prof, batches):
     """The per-batch fields of a radial profile (``batches_out`` of
     :func:`coarse_grain`) as one Profile on the grid (batch, r), as
     ``cg_batches.csv``: ``rheo validate`` bootstraps over its batches."""
-    from rheo.profile import Profile
+    from rheo.core.profile import Profile
     r = prof.r
     flat = {k: np.concatenate([b[k] for b in batches]) for k in batches[0]}
     return Profile({"batch": np.repeat(np.arange(len(batches)), r.size), "r": np.tile(r, len(batches))},

@@ -359,11 +359,11 @@ def _run(args) -> int:
         print(f"  {k}: {v:.6g}" if isinstance(v, float) else f"  {k}: {v}")
     if args.grid == "radial" and not args.no_w_scan:
         _, table = diagnostics.w_scan(snaps, co, d, **kw)
-        from rheo.provenance import header_lines
+        from rheo.core.provenance import header_lines
         lines = header_lines({"what": "w-scan: largest relative change of each field in the bulk "
                                       "between w = 0.5, 1, 1.5 d and w = d", "units": "1"}) + [
             "field,max_rel_change_bulk"] + [f"{k},{v:.6g}" for k, v in table.items()]
-        from rheo.provenance import atomic_write_text
+        from rheo.core.provenance import atomic_write_text
         atomic_write_text(out / "w_scan.csv", "\n".join(lines) + "\n")
         print("  w-scan (w = 0.5, 1, 1.5 d; max relative change in the bulk): "
               + ", ".join(f"{k} {v:.3g}" for k, v in table.items()))
@@ -395,7 +395,7 @@ def _plot_map(prof, path, co):
 
 def cli_cg(argv=None) -> int:
     """Entry point of ``rheo cg``; ``argv`` excludes the words ``rheo cg``."""
-    from rheo.provenance import set_command
+    from rheo.core.provenance import set_command
     argv = list(sys.argv[1:] if argv is None else argv)
     set_command(["rheo", "cg", *argv])
     return run(build_parser().parse_args(argv))

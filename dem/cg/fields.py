@@ -503,7 +503,7 @@ def derive(mom: Moments, coords, *, d=None, rho_s=None):
         F["I"], U["I"] = agd * d / np.sqrt(p / rho_s), "1"
         F["g"], U["g"] = agd / mu, "1/s"
         F["F"], U["F"] = F["g"] * d / np.sqrt(F["T"]), "1"
-        from rheo.constitutive import zhang_kamrin_F
+        from rheo.laws import zhang_kamrin_F
         F["F_zk"], U["F_zk"] = zhang_kamrin_F(F["phi"]), "1"
     shape = coords.shape
     return {k: np.asarray(a, float).reshape(shape) for k, a in F.items()}, U

@@ -36,11 +36,11 @@ class Source:
     dt: float | None = None              # time step (s)
     shear_start: int | None = None       # step of the start of shear (t_shear = 0)
     notes: list = field(default_factory=list)
-    scene: object = field(init=False, default=None)      # rheo.scene.Scene
+    scene: object = field(init=False, default=None)      # rheo.core.scene.Scene
 
     def __post_init__(self):
         if self.scene_path is not None:
-            from rheo import scene as scenes
+            from rheo.core import scene as scenes
             self.scene = scenes.load(self.scene_path)
 
     @property

@@ -37,9 +37,9 @@ import numpy as np
 from dem.cg import Gaussian, Radial, coarse_grain, coords as cgcoords
 from dem.cg.cli import load_snapshots
 from dem.run import read_history
-from rheo import scene as scenes
-from rheo.profile import Profile
-from rheo.provenance import atomic_write_text, header_lines
+from rheo.core import scene as scenes
+from rheo.core.profile import Profile
+from rheo.core.provenance import atomic_write_text, header_lines
 from validation import balance
 
 HERE = Path(__file__).parent

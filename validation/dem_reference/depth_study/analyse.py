@@ -28,8 +28,8 @@ import numpy as np  # noqa: E402
 
 from dem.cg import Radial, coarse_grain  # noqa: E402
 from dem.cg.cli import load_snapshots  # noqa: E402
-from rheo import scene as scenes  # noqa: E402
-from rheo.provenance import atomic_write_text, command, versions  # noqa: E402
+from rheo.core import scene as scenes  # noqa: E402
+from rheo.core.provenance import atomic_write_text, command, versions  # noqa: E402
 
 HERE = Path(__file__).parent
 WINDOW = 0.05                      # s of shear averaged at the end of each run

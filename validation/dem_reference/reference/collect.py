@@ -35,8 +35,8 @@ from dem.cg.cli import load_snapshots
 from dem.config import parse_dem
 from dem.planes import lid_force_at, with_base_and_lid
 from dem.run import read_history
-from rheo import scene as scenes
-from rheo.profile import Profile
+from rheo.core import scene as scenes
+from rheo.core.profile import Profile
 
 HERE = Path(__file__).parent
 MIN_STEADY = 0.1          # s of shear before averaging starts, at the earliest

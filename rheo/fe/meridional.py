@@ -10,11 +10,11 @@ axisymmetric strain rate
     D_{rz} = (\partial_z u_r + \partial_r u_z)/2,\
     D_{r\theta} = \tfrac{r}{2}\partial_r(u_\theta/r),\ D_{\theta z} = \tfrac12\partial_z u_\theta,
 
-weak form on :math:`r\,dr\,dz` (:mod:`rheo.mixed`), incompressibility
+weak form on :math:`r\,dr\,dz` (:mod:`rheo.fe.mixed`), incompressibility
 :math:`r^{-1}\partial_r(r u_r) + \partial_z u_z = 0`, body force
 :math:`-\rho_s\phi g\,e_z`.  Top: the scene's load (normal traction
 :math:`-p_{top} n`, a lid) or a free surface (zero traction).  Walls listed in
-:class:`rheo.coupled.Walls` are no-slip in (u_r, u_z) with the given swirl; the
+:class:`rheo.fe.conditions.Walls` are no-slip in (u_r, u_z) with the given swirl; the
 axis has :math:`u_r = u_\theta = 0`; ``slip`` tags (the frictionless base) have
 zero normal velocity and zero tangential traction.
 
@@ -22,17 +22,18 @@ Optional inertia (``inertia=True``): :math:`\rho (u\cdot\nabla)u` with
 :math:`\rho = \rho_s\phi`, i.e. centrifugal :math:`-\rho u_\theta^2/r` (r), Coriolis
 :math:`\rho u_r u_\theta/r` (theta) and the convective terms.  Without inertia and
 with the lithostatic pressure the swirl-only solution of
-:class:`rheo.coupled.SwirlProblem` is an exact (also discrete) solution, which
+:class:`rheo.fe.swirl.SwirlProblem` is an exact (also discrete) solution, which
 is how the full problem is started and verified.
 """
 from __future__ import annotations
 
 import numpy as np
 
-from ._dolfinx import ufl
-from .coupled import Load, SwirlProblem, Walls
-from .fluidity import SolverError
+from ..core.errors import SolverError
+from .backend import MPI, ufl
+from .conditions import Load, Walls
 from .mixed import Kinematics, StokesFluidity
+from .swirl import SwirlProblem
 
 #: index of the in-plane velocity component normal to each boundary
 NORMAL = {"inner_wall": 0, "outer_wall": 0, "axis": 0, "base": 1, "disc": 1, "top": 1}
@@ -116,40 +117,39 @@ class MeridionalProblem(StokesFluidity):
         else:
             self.w.sub(0).sub(2).interpolate(sw.w)
         self.set_state(p=lambda X: self.load(X[1]))
-        self.history.append(("swirl start", [h for _, hs in sw.history for h in hs]))
+        self.driver.history.append(("swirl start", [h for _, hs in sw.history for h in hs]))
 
     def solve(self, verbose: bool = False, inv_dtau0: float = 100.0, max_steps: int = 100):
         """Steady solve from the swirl start: Newton; with inertia, if that
         fails, continuation in the inertia (1/4, 1/2, 1), then pseudo-time
         continuation; raises SolverError with the residual history."""
-        self.history = []
+        self.driver.reset()
         self.swirl_start(verbose)
-        ok, hist = self._newton("steady Newton from the swirl solution")
+        ok, hist = self.driver.step("steady Newton from the swirl solution")
         if verbose:
             print(f"  full r-z Newton from the swirl start: {'converged' if ok else 'failed'} "
                   f"in {len(hist) - 1} its")
         if ok:
-            return self._checked(hist)
+            return self.driver.checked(hist)
         if self.inertia:
             self.swirl_start(verbose)
             for f in (0.25, 0.5, 1.0):
                 self.c["inertia"].value = f
-                ok, hist = self._newton(f"inertia continuation x {f:g}")
+                ok, hist = self.driver.step(f"inertia continuation x {f:g}")
                 if not ok:
                     break
             self.c["inertia"].value = 1.0
             if ok:
-                return self._checked(hist)
+                return self.driver.checked(hist)
             self.swirl_start(verbose)
         if self.model != "cooperative":
             raise SolverError(f"full r-z solve ({self.model}) did not converge", hist)
-        return self._globalise("full r-z solve", inv_dtau0, max_steps, verbose)
+        return self.driver.globalise("full r-z solve", inv_dtau0, max_steps, verbose)
 
     def secondary(self) -> dict:
         """Magnitude of the meridional flow: max |u_r|, max |u_z|, max |u_theta|
         and max |(u_r, u_z)| ("u_sec") (m/s) over the dofs, and the largest
         pressure deviation from lithostatic ("dp", Pa)."""
-        from ._dolfinx import MPI
         comm = self.W.mesh.comm
         u = self.w.sub(0).collapse()
         arr = u.x.array.reshape(-1, 3) * self.U_ref

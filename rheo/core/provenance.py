@@ -86,7 +86,7 @@ def atomic_write_text(path: str | Path, text: str) -> None:
 
 
 def header_lines(meta: dict | None = None) -> list[str]:
-    """``# key: value`` header lines of a CSV written outside :class:`rheo.profile.Profile`:
+    """``# key: value`` header lines of a CSV written outside :class:`rheo.core.profile.Profile`:
     ``meta`` (scene, what, units, ...) then the command, the versions and the commit."""
     import json
     items = {**(meta or {}), "command": command(), "versions": versions(), "commit": commit()}

@@ -1,25 +1,28 @@
 """1D radial solves of a scene: prescribed Couette stress, any rheology.
 
 ``RadialSolver(scene).solve(U=...)`` (or ``mu_i=...``) returns a
-:class:`rheo.profile.Profile` with r, v, omega, gammadot, mu, I, g, the
-seed's planar-integrated velocity ``v_planar``, and T for Bocquet.
+:class:`rheo.solvers.base.Result` whose profile has r, v, omega, gammadot,
+mu, I, g, the seed's planar-integrated velocity ``v_planar``, and T for Bocquet.
 
 * cooperative, gradient_expansion: FE (dolfinx) on the radial interval,
-  :mod:`rheo.fluidity`;
+  :mod:`rheo.fe.fluidity`;
 * local mu(I): algebraic, gammadot = mu g_loc(mu);
-* bocquet: the two-region closed form, :mod:`rheo.bocquet`.
+* bocquet: the two-region closed form, :mod:`rheo.laws.bocquet`.
 
-An imposed wall speed U is turned into mu_i by :mod:`rheo.imposed`.
+An imposed wall speed U is turned into mu_i by :mod:`rheo.solvers.imposed`.
 """
 from __future__ import annotations
 
 import numpy as np
 
-from . import bocquet, constitutive as law, domain, kinematics
-from .fluidity import COOPERATIVE, GRADIENT, FluidityProblem
+from .. import laws as law
+from ..core.errors import SceneError
+from ..core.profile import Profile
+from ..core.scene import Scene
+from ..fe import domain
+from ..fe.fluidity import COOPERATIVE, GRADIENT, FluidityProblem
+from .base import Result
 from .imposed import mu_i_for_speed
-from .profile import Profile
-from .scene import Scene, SceneError
 
 
 class RadialSolver:
@@ -42,23 +45,12 @@ class RadialSolver:
         return self.scene.model.name
 
     # ------------------------------------------------------------ stress
-    def _mu_max(self):
-        if self.params.get("mu_I") == "jop":
-            return self.params["mu_s"] + self.params["dmu"]
-        return None
-
     def _local_grid(self, mu_i):
         r = np.linspace(self.r_in, self.r_out, self.scene.numerics.cells + 1)
         r_c = law.yield_radius(self.r_in, mu_i, self.params["mu_s"])
         if self.r_in < r_c < self.r_out:
             r = np.unique(np.append(r, r_c))
         return r
-
-    def _local_shear_rate(self, mu_i):
-        def gammadot(r):
-            mu = law.stress_ratio_couette(r, self.r_in, mu_i)
-            return mu * law.g_local(mu, self.p, self.rho_s, self.d, self.params)
-        return gammadot
 
     # ------------------------------------------------------------ speed
     def speed(self, mu_i: float) -> float:
@@ -68,8 +60,9 @@ class RadialSolver:
         if self.fe is not None:
             self.fe.solve(mu_i)
             return self.fe.wall_speed()
-        r = self._local_grid(mu_i)
-        return self.r_in * kinematics.angular_velocity(r, self._local_shear_rate(mu_i))[0]
+        f = law.local_fields(self._local_grid(mu_i), r_in=self.r_in, r_out=self.r_out, mu_i=mu_i,
+                             p=self.p, d=self.d, rho_s=self.rho_s, params=self.params)
+        return self.r_in * f["omega"][0]
 
     def mu_i_for(self, U: float) -> float:
         """Wall stress ratio that drives the inner wall at U (m/s)."""
@@ -78,18 +71,19 @@ class RadialSolver:
             if mu_i is None:
                 raise SceneError("[model] bocquet: mu_i needs the closure constants eta0, e_n, phi, T0")
             return mu_i
-        return mu_i_for_speed(self.speed, U, self.params["mu_s"], self._mu_max())
+        return mu_i_for_speed(self.speed, U, self.params["mu_s"], law.mu_max(self.params))
 
     def _bocquet(self, U=None, mu_i=None):
         x_w = self.r_in + self.params["r_w"]
         r = np.unique(np.append(np.linspace(self.r_in, self.r_out, self.scene.numerics.cells + 1), x_w))
-        fields, mu_i = bocquet.profile_fields(r, r_in=self.r_in, r_out=self.r_out, params=self.params,
+        fields, mu_i = law.bocquet_fields(r, r_in=self.r_in, r_out=self.r_out, params=self.params,
                                               p=self.p, d=self.d, rho_s=self.rho_s, U=U, mu_i=mu_i)
         return fields, mu_i, r
 
     # ------------------------------------------------------------ solve
-    def solve(self, U: float | None = None, mu_i: float | None = None) -> Profile:
-        """Profile for an imposed wall speed U (m/s) or wall stress ratio mu_i."""
+    def solve(self, U: float | None = None, mu_i: float | None = None) -> Result:
+        """Solve for an imposed wall speed U (m/s) or wall stress ratio mu_i;
+        the Result holds the radial profile (no FE fields)."""
         if (U is None) == (mu_i is None):
             raise ValueError("give exactly one of U or mu_i")
         if self.model == "bocquet":
@@ -108,48 +102,23 @@ class RadialSolver:
                           "v_planar = seed's planar integration (for comparison only)",
             "scene_toml": self.scene.source,
         }
-        return Profile({"r": r}, fields, meta=meta)
+        return Result(Profile({"r": r}, fields, meta=meta))
 
     def _local_fields(self, mu_i):
         r = self._local_grid(mu_i)
-        gd = self._local_shear_rate(mu_i)
-        mu = law.stress_ratio_couette(r, self.r_in, mu_i)
-        g = law.g_local(mu, self.p, self.rho_s, self.d, self.params)
-        return r, self._kinematic_fields(r, gd, mu=mu, g=g)
+        f = law.local_fields(r, r_in=self.r_in, r_out=self.r_out, mu_i=mu_i, p=self.p, d=self.d,
+                             rho_s=self.rho_s, params=self.params)
+        return r, self._with_planar(r, f)
 
     def _fe_fields(self, mu_i):
-        u = self.fe.solve(mu_i)
+        self.fe.solve(mu_i)
         self.fe.warn_if_no_flow()
-        x = self.fe.V.tabulate_dof_coordinates()[:, 0]
-        order = np.argsort(x)
-        r, values = x[order], u.x.array[order].copy()
+        r = np.sort(self.fe.V.tabulate_dof_coordinates()[:, 0])
+        return r, self._with_planar(r, self.fe.couette_fields(r))
 
-        def unknown_at(s):
-            pts = np.zeros((s.size, 3))
-            pts[:, 0] = np.clip(s, self.r_in, self.r_out)
-            return domain.evaluate(u, pts)[:, 0]
-
-        mu = law.stress_ratio_couette(r, self.r_in, mu_i)
-        if self.model == COOPERATIVE:
-            def gd(s):
-                return law.stress_ratio_couette(s, self.r_in, mu_i) * unknown_at(s)
-            return r, self._kinematic_fields(r, gd, mu=mu, g=values)
-        def gd(s):
-            return law.shear_rate_from_I(unknown_at(s), self.d, self.p, self.rho_s)
-        return r, self._kinematic_fields(r, gd, mu=mu, I=values)
-
-    def _kinematic_fields(self, r, gammadot, *, mu, g=None, I=None):
-        v, omega = kinematics.couette_velocity(r, gammadot)
-        if g is not None:
-            gd = mu * g
-            I = law.inertial_number(gd, self.d, self.p, self.rho_s)
-        else:
-            gd = law.shear_rate_from_I(I, self.d, self.p, self.rho_s)
-            g = gd / mu
-        return {"v": v, "omega": omega, "gammadot": gd, "mu": mu, "I": I, "g": g,
-                "v_planar": kinematics.planar_velocity(r, gammadot)}
-
-
-def solve(scene: Scene, U: float | None = None, mu_i: float | None = None) -> Profile:
-    """One-call 1D solve (compiles a :class:`RadialSolver` each time)."""
-    return RadialSolver(scene).solve(U=U, mu_i=mu_i)
+    @staticmethod
+    def _with_planar(r, f):
+        keys = ("v", "omega", "gammadot", "mu", "I", "g")
+        out = {k: f[k] for k in keys}
+        out["v_planar"] = law.planar_velocity(r, f["shear_rate"])
+        return out

@@ -12,9 +12,7 @@ import math
 
 from scipy.optimize import brentq
 
-
-class SpeedError(ValueError):
-    """No mu_i gives the requested speed (saturation, or a jump in v(mu_i))."""
+from ..core.errors import SpeedError
 
 
 def mu_i_for_speed(speed, U: float, mu_s: float, mu_max: float | None = None,

@@ -6,7 +6,7 @@ Distance from the moving wall :math:`x = r - r_{in}`, gap :math:`H`.  For
 and zero flux at the outer wall, whose solution is
 :math:`s = \sqrt{T_0}\cosh((H-x)/\delta_B)/\cosh((H-x_w)/\delta_B)`.
 
-:func:`sqrt_T_fe` solves the same boundary-value problem by finite elements
+:func:`rheo.fe.bocquet.sqrt_T_fe` solves the same boundary-value problem by finite elements
 (planar, as the model is stated, or with the cylindrical Laplacian
 :math:`r^{-1}(r s')'`, whose exact solution is a combination of modified
 Bessel functions, :func:`sqrt_T_cylindrical`), so the closed form can be
@@ -18,12 +18,39 @@ from __future__ import annotations
 import numpy as np
 from scipy import special
 
-from . import constitutive as law
-from ._dolfinx import PETSc, dolfinx, ufl
-from .domain import radial
-from .kinematics import couette_velocity, planar_velocity
+from .couette import couette_velocity, planar_velocity, stress_ratio_couette
+from .mu_I import inertial_number
 
-fem = dolfinx.fem
+
+
+def bocquet_rho0(phi, e_n, rho_s):
+    """rho_0 = 2 (1 + e_n) phi^2 rho_s (kg/m^3), below eq. 7.4."""
+    return 2.0 * (1.0 + e_n) * phi**2 * rho_s
+
+
+def bocquet_sqrt_T(x, H, x_w, delta_B, sqrt_T0):
+    """Two-region sqrt(T) across a planar gap (eqs. 7.8-7.9), m/s.
+
+    x : distance from the moving wall (m); H : gap (m); x_w : edge of the
+    constant-temperature layer (m).  For x > x_w the zero-flux solution of
+    d^2 s/dx^2 = s/delta_B^2 with s(x_w) = sqrt_T0 and s'(H) = 0 is
+    s = sqrt_T0 cosh((H - x)/delta_B) / cosh((H - x_w)/delta_B).  The seed's
+    eq. 7.9 prints the cosh arguments garbled as (H - x/delta_B).
+    """
+    x = np.asarray(x, float)
+    ratio = np.cosh((H - np.maximum(x, x_w)) / delta_B) / np.cosh((H - x_w) / delta_B)
+    return sqrt_T0 * ratio
+
+
+def bocquet_psi(sqrt_T_ratio, beta):
+    """Shear-rate shape psi = (sqrt(T)/sqrt(T0))^(2 beta - 1) (eqs. 7.11, 7.13)."""
+    return np.asarray(sqrt_T_ratio, float) ** (2.0 * beta - 1.0)
+
+
+def bocquet_shear_rate(sigma, T, p, d, rho_s, rho0, eta0, beta):
+    """gammadot = sigma / (eta0 m_p/d^2 (p/rho_0)^beta) T^(beta - 1/2) (eq. 7.11), 1/s."""
+    m_p = rho_s * np.pi * d**3 / 6.0
+    return sigma / (eta0 * m_p / d**2 * (p / rho0) ** beta) * T ** (beta - 0.5)
 
 
 def sqrt_T_cylindrical(r, r_w, r_out, delta_B, sqrt_T0):
@@ -39,32 +66,6 @@ def sqrt_T_cylindrical(r, r_w, r_out, delta_B, sqrt_T0):
     return sqrt_T0 * num / den
 
 
-def sqrt_T_fe(r_w: float, r_out: float, delta_B: float, sqrt_T0: float, *, cells: int = 100,
-              degree: int = 2, geometry: str = "planar"):
-    """FE solution of eq. 7.8 on [r_w, r_out] (absolute radii, m).
-
-    Returns (nodes, values) sorted by radius.  ``geometry`` is "planar"
-    (the model as stated) or "cylindrical" (weight r in the weak form).
-    """
-    if geometry not in ("planar", "cylindrical"):
-        raise ValueError(f"geometry = {geometry!r}: allowed planar, cylindrical")
-    dom = radial(r_w, r_out, cells)
-    V = fem.functionspace(dom.mesh, ("Lagrange", degree))
-    s, v = ufl.TrialFunction(V), ufl.TestFunction(V)
-    w = dom.R if geometry == "cylindrical" else 1.0
-    dx = ufl.Measure("dx", domain=dom.mesh, metadata={"quadrature_degree": 2 * degree + 2})
-    a = w * (ufl.inner(ufl.grad(s), ufl.grad(v)) + s * v / delta_B**2) * dx
-    L = fem.Constant(dom.mesh, PETSc.ScalarType(0.0)) * v * dx
-    dofs = fem.locate_dofs_topological(V, 0, dom.walls["inner_wall"])
-    bc = fem.dirichletbc(PETSc.ScalarType(sqrt_T0), dofs, V)
-    uh = fem.petsc.LinearProblem(a, L, bcs=[bc], petsc_options_prefix="rheo_bocquet_",
-                                 petsc_options={"ksp_type": "preonly", "pc_type": "lu",
-                                                "ksp_error_if_not_converged": True}).solve()
-    x = V.tabulate_dof_coordinates()[:, 0]
-    order = np.argsort(x)
-    return x[order], uh.x.array[order].copy(), uh
-
-
 def profile_fields(r, *, r_in, r_out, params, p, d, rho_s, U=None, mu_i=None):
     """Fields of the Bocquet model on a sorted radial grid ``r`` (which must
     contain r_in + r_w).  Exactly one of U (m/s) or mu_i is given; mu_i needs
@@ -77,17 +78,17 @@ def profile_fields(r, *, r_in, r_out, params, p, d, rho_s, U=None, mu_i=None):
     """
     H, x_w = r_out - r_in, params["r_w"]
     beta, dB, T0 = params["beta"], params["delta_B"], params.get("T0")
-    s_rel = law.bocquet_sqrt_T(r - r_in, H, x_w, dB, 1.0)
+    s_rel = bocquet_sqrt_T(r - r_in, H, x_w, dB, 1.0)
 
     def shape(s):                                   # gammadot / gammadot_0
-        return (r_in / s) ** 2 * law.bocquet_psi(law.bocquet_sqrt_T(s - r_in, H, x_w, dB, 1.0), beta)
+        return (r_in / s) ** 2 * bocquet_psi(bocquet_sqrt_T(s - r_in, H, x_w, dB, 1.0), beta)
 
     v1, _ = couette_velocity(r, shape)              # speed for gammadot_0 = 1 1/s
     have_closure = all(params.get(k) is not None for k in ("eta0", "e_n", "phi", "T0"))
     gd_per_mu = None
     if have_closure:
-        rho0 = law.bocquet_rho0(params["phi"], params["e_n"], rho_s)
-        gd_per_mu = law.bocquet_shear_rate(p, T0, p, d, rho_s, rho0, params["eta0"], beta)
+        rho0 = bocquet_rho0(params["phi"], params["e_n"], rho_s)
+        gd_per_mu = bocquet_shear_rate(p, T0, p, d, rho_s, rho0, params["eta0"], beta)
     if U is None:
         gd0 = mu_i * gd_per_mu
         U = gd0 * v1[0]
@@ -96,13 +97,13 @@ def profile_fields(r, *, r_in, r_out, params, p, d, rho_s, U=None, mu_i=None):
         mu_i = gd0 / gd_per_mu if gd_per_mu else None
     gammadot = gd0 * shape(r)
     v, omega = couette_velocity(r, lambda s: gd0 * shape(s))
-    psi = lambda s: law.bocquet_psi(law.bocquet_sqrt_T(s - r_in, H, x_w, dB, 1.0), beta)
+    psi = lambda s: bocquet_psi(bocquet_sqrt_T(s - r_in, H, x_w, dB, 1.0), beta)
     w_pl = planar_velocity(r, psi)
     fields = {"v": v, "omega": omega, "gammadot": gammadot,
-              "I": law.inertial_number(gammadot, d, p, rho_s),
+              "I": inertial_number(gammadot, d, p, rho_s),
               "v_planar": U * w_pl / w_pl[0]}
     if mu_i is not None:
-        mu = law.stress_ratio_couette(r, r_in, mu_i)
+        mu = stress_ratio_couette(r, r_in, mu_i)
         fields.update(mu=mu, g=gammadot / mu)
     if T0 is not None:
         fields["T"] = T0 * s_rel**2

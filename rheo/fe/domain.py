@@ -20,7 +20,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ._dolfinx import MPI, dolfinx, ufl
+from .backend import MPI, dolfinx, ufl
 
 INNER_WALL, OUTER_WALL = "inner_wall", "outer_wall"
 

@@ -11,11 +11,14 @@ import numpy as np
 
 import meshes
 
-from . import constitutive as law, domain, kinematics
-from .fluidity import COOPERATIVE, GRADIENT, FluidityProblem
+from .. import laws as law
+from ..core.errors import SceneError
+from ..core.profile import Profile
+from ..core.scene import Scene
+from ..fe import domain
+from ..fe.fluidity import COOPERATIVE, GRADIENT, FluidityProblem
+from .base import Result
 from .imposed import mu_i_for_speed
-from .profile import Profile
-from .scene import Scene, SceneError
 
 
 class AnnulusSolver:
@@ -43,13 +46,13 @@ class AnnulusSolver:
         self.fe.solve(mu_i)
         return self.fe.wall_speed()
 
-    def solve(self, U: float | None = None, mu_i: float | None = None) -> Profile:
+    def solve(self, U: float | None = None, mu_i: float | None = None) -> Result:
+        """Solve for U (m/s) or mu_i; the Result holds the ray-averaged radial profile."""
         sc, fe = self.scene, self.fe
         if (U is None) == (mu_i is None):
             raise ValueError("give exactly one of U or mu_i")
         if U is not None:
-            mu_max = fe.c["mu_s"].value + fe.c["dmu"].value if fe.law == "jop" else None
-            mu_i = mu_i_for_speed(self.speed, U, float(fe.c["mu_s"].value), mu_max)
+            mu_i = mu_i_for_speed(self.speed, U, float(fe.c["mu_s"].value), law.mu_max(sc.model.params))
         u = fe.solve(mu_i)
         geo, mat, p = sc.geometry, sc.material, sc.loading.p
         r = np.linspace(geo.r_in, geo.r_out, self.samples)
@@ -72,12 +75,12 @@ class AnnulusSolver:
             gd = lambda s: law.shear_rate_from_I(unknown_at(s), mat.d, p, mat.rho_s)
         mu = mu_of(r)
         gammadot = gd(r)
-        v, omega = kinematics.couette_velocity(r, gd)
+        v, omega = law.couette_velocity(r, gd)
         fields = {"v": v, "omega": omega, "gammadot": gammadot, "mu": mu,
                   "I": law.inertial_number(gammadot, mat.d, p, mat.rho_s), "g": gammadot / mu,
-                  "v_planar": kinematics.planar_velocity(r, gd)}
+                  "v_planar": law.planar_velocity(r, gd)}
         meta = {"scene": sc.name, "model": sc.model.name, "params": sc.model.params, "mu_i": mu_i,
                 "U": float(v[0]), "numerics": {"dimension": 2, "degree": sc.numerics.degree,
                                                "h": self.h, "rays": self.rays},
                 "scene_toml": sc.source}
-        return Profile({"r": r}, fields, meta=meta)
+        return Result(Profile({"r": r}, fields, meta=meta), mesh=self.tagged.mesh, problem=fe)

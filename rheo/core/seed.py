@@ -19,3 +19,13 @@ DEFAULTS = {
     "gradient_expansion": {"mu_s": 0.26, "b": _MID["ge_b"], "nu_l": _MID["nu_l"]},
     "bocquet": {"r_w": _MID["r_w"], "delta_B": _MID["delta_B"], "beta": _MID["beta"]},
 }
+
+
+def switch_model(scene, name: str):
+    """The scene with another model, and the parameter names filled in.  Its
+    parameters are the seed's Table 7.1 fits for that model (:data:`DEFAULTS`;
+    each model's b is its own fit); only the scene's yield ratio mu_s is kept."""
+    if name == scene.model.name:
+        return scene, []
+    fill = {k: v for k, v in DEFAULTS[name].items() if not (k == "mu_s" and "mu_s" in scene.model.params)}
+    return scene.with_model(name, **fill), sorted(fill)

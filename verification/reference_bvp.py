@@ -1,11 +1,11 @@
 r"""Independent high-resolution references for the 1D radial fluidity solvers.
 
-Nothing here imports :mod:`rheo.fluidity` or :mod:`rheo.domain`: the
+Nothing here imports :mod:`rheo.fe` (the FE problems and domains): the
 references solve the same boundary-value problems with
 :func:`scipy.integrate.solve_bvp` (4th-order Lobatto IIIA collocation with
 residual control), so a shared bug in the finite-element machinery cannot
 hide.  Only the pointwise constitutive formulas (g_loc, 1/xi^2) come from
-:mod:`rheo.constitutive`; they are checked separately there.
+:mod:`rheo.laws`; they are checked separately there.
 
 Nondimensionalisation
 ---------------------
@@ -44,7 +44,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.integrate import quad, solve_bvp
 
-from rheo import constitutive as law
+from rheo import laws as law
 
 BCS = ("zero", "zero_flux")
 

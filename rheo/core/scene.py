@@ -9,83 +9,18 @@ raises :class:`SceneError` naming the key, the value and what is allowed.
 """
 from __future__ import annotations
 
-import math
 import tomllib
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
-MODELS = ("local", "bocquet", "cooperative", "gradient_expansion")
+from ..laws.mu_I import MU_I_KEYS, MU_I_LAWS, REGULARISATIONS
+from .checks import boolean, choice, no_unknown, number, table
+from .errors import SceneError
+
+#: the rheologies, in the order commands and reports list them
+MODELS = ("local", "bocquet", "gradient_expansion", "cooperative")
 FLUIDITY_BCS = ("zero", "zero_flux")
-MU_I_LAWS = ("linear", "jop")
-
-
-class SceneError(ValueError):
-    """A scene value that is missing, of the wrong type or out of range."""
-
-
-# ----------------------------------------------------------------------------
-# small checkers: each names the key, the value and what is allowed
-# ----------------------------------------------------------------------------
-def _number(table: dict, where: str, key: str, *, default: Any = ..., lo=None,
-            hi=None, lo_open=True, hi_open=True, integer=False):
-    if key not in table:
-        if default is ...:
-            raise SceneError(f"[{where}] {key}: missing (required)")
-        return default
-    value = table[key]
-    kinds = (int,) if integer else (int, float)
-    if isinstance(value, bool) or not isinstance(value, kinds):
-        allowed = "an integer" if integer else "a number"
-        raise SceneError(f"[{where}] {key} = {value!r}: wrong type "
-                         f"{type(value).__name__}, allowed: {allowed}")
-    if not math.isfinite(value):
-        raise SceneError(f"[{where}] {key} = {value!r}: must be finite")
-    bad_lo = lo is not None and (value <= lo if lo_open else value < lo)
-    bad_hi = hi is not None and (value >= hi if hi_open else value > hi)
-    if bad_lo or bad_hi:
-        left = "(" if lo_open else "["
-        right = ")" if hi_open else "]"
-        rng = f"{left}{'-inf' if lo is None else lo}, {'inf' if hi is None else hi}{right}"
-        raise SceneError(f"[{where}] {key} = {value!r}: out of range, allowed: {rng}")
-    return value
-
-
-def _choice(table: dict, where: str, key: str, choices, default: Any = ...):
-    if key not in table:
-        if default is ...:
-            raise SceneError(f"[{where}] {key}: missing (required), allowed: {', '.join(choices)}")
-        return default
-    value = table[key]
-    if value not in choices:
-        raise SceneError(f"[{where}] {key} = {value!r}: allowed: {', '.join(choices)}")
-    return value
-
-
-def _boolean(table: dict, where: str, key: str, default: bool) -> bool:
-    if key not in table:
-        return default
-    value = table[key]
-    if not isinstance(value, bool):
-        raise SceneError(f"[{where}] {key} = {value!r}: wrong type {type(value).__name__}, "
-                         "allowed: true or false")
-    return value
-
-
-def _no_unknown(table: dict, where: str, allowed) -> None:
-    for key in table:
-        if key not in allowed:
-            raise SceneError(f"[{where}] {key}: unknown key, allowed: {', '.join(sorted(allowed))}")
-
-
-def _table(data: dict, name: str, required=True) -> dict:
-    if name not in data:
-        if required:
-            raise SceneError(f"[{name}]: missing table (required)")
-        return {}
-    if not isinstance(data[name], dict):
-        raise SceneError(f"[{name}]: must be a table, got {type(data[name]).__name__}")
-    return data[name]
 
 
 # ----------------------------------------------------------------------------
@@ -198,7 +133,7 @@ class Scene:
 # ----------------------------------------------------------------------------
 # model parameters
 # ----------------------------------------------------------------------------
-_MU_I_KEYS = {"mu_s", "b", "dmu", "I0", "mu_I"}
+_MU_I_KEYS = set(MU_I_KEYS) | {"mu_I"}
 _MODEL_KEYS = {
     "local": {"name"} | _MU_I_KEYS,
     "cooperative": {"name", "A", "xi_max", "fluidity_bc"} | _MU_I_KEYS,
@@ -209,9 +144,9 @@ _MODEL_KEYS = {
 
 def _parse_mu_I(t: dict, where: str) -> dict:
     """mu(I) parameters: linear (b) or Jop (dmu, I0); b = dmu/I0 for linear."""
-    out = {"mu_s": _number(t, where, "mu_s", lo=0.0, hi=1.0)}
+    out = {"mu_s": number(t, where, "mu_s", lo=0.0, hi=1.0)}
     has_b, has_jop = "b" in t, ("dmu" in t or "I0" in t)
-    law = _choice(t, where, "mu_I", MU_I_LAWS,
+    law = choice(t, where, "mu_I", MU_I_LAWS,
                   default="linear" if has_b or not has_jop else "jop")
     if has_b and law == "jop":
         raise SceneError(f"[{where}] b = {t['b']!r}: the Jop law takes dmu and I0, not b")
@@ -219,10 +154,10 @@ def _parse_mu_I(t: dict, where: str) -> dict:
         raise SceneError(f"[{where}] b and dmu/I0 both given: give b (linear) or dmu and I0")
     out["mu_I"] = law
     if law == "linear" and has_b:
-        out["b"] = _number(t, where, "b", lo=0.0)
+        out["b"] = number(t, where, "b", lo=0.0)
     else:
-        out["dmu"] = _number(t, where, "dmu", lo=0.0)
-        out["I0"] = _number(t, where, "I0", lo=0.0)
+        out["dmu"] = number(t, where, "dmu", lo=0.0)
+        out["I0"] = number(t, where, "I0", lo=0.0)
         if law == "linear":
             out["b"] = out["dmu"] / out["I0"]
     return out
@@ -230,32 +165,32 @@ def _parse_mu_I(t: dict, where: str) -> dict:
 
 def _parse_model(t: dict, geo: Geometry, mat: Material) -> Model:
     where = "model"
-    name = _choice(t, where, "name", MODELS)
-    _no_unknown(t, where, _MODEL_KEYS[name])
+    name = choice(t, where, "name", MODELS)
+    no_unknown(t, where, _MODEL_KEYS[name])
     p: dict[str, Any] = {}
     if name in ("local", "cooperative"):
         p.update(_parse_mu_I(t, where))
     if name == "cooperative":
-        p["A"] = _number(t, where, "A", lo=0.0)
-        p["xi_max"] = _number(t, where, "xi_max", default=None, lo=0.0)
+        p["A"] = number(t, where, "A", lo=0.0)
+        p["xi_max"] = number(t, where, "xi_max", default=None, lo=0.0)
     if name == "gradient_expansion":
-        p["mu_s"] = _number(t, where, "mu_s", lo=0.0, hi=1.0)
-        p["b"] = _number(t, where, "b", lo=0.0)
-        p["nu_l"] = _number(t, where, "nu_l", lo=0.0)
-        p["I_in"] = _number(t, where, "I_in", default=0.0, lo=0.0, lo_open=False)
-        p["I_out"] = _number(t, where, "I_out", default=0.0, lo=0.0, lo_open=False)
+        p["mu_s"] = number(t, where, "mu_s", lo=0.0, hi=1.0)
+        p["b"] = number(t, where, "b", lo=0.0)
+        p["nu_l"] = number(t, where, "nu_l", lo=0.0)
+        p["I_in"] = number(t, where, "I_in", default=0.0, lo=0.0, lo_open=False)
+        p["I_out"] = number(t, where, "I_out", default=0.0, lo=0.0, lo_open=False)
     if name in ("cooperative", "gradient_expansion"):
-        p["fluidity_bc"] = _choice(t, where, "fluidity_bc", FLUIDITY_BCS, default="zero")
+        p["fluidity_bc"] = choice(t, where, "fluidity_bc", FLUIDITY_BCS, default="zero")
     if name == "bocquet":
-        p["r_w"] = _number(t, where, "r_w", lo=0.0, hi=geo.gap)
-        p["delta_B"] = _number(t, where, "delta_B", lo=0.0)
-        p["beta"] = _number(t, where, "beta", lo=0.5)
-        p["T0"] = _number(t, where, "T0", default=None, lo=0.0)
+        p["r_w"] = number(t, where, "r_w", lo=0.0, hi=geo.gap)
+        p["delta_B"] = number(t, where, "delta_B", lo=0.0)
+        p["beta"] = number(t, where, "beta", lo=0.5)
+        p["T0"] = number(t, where, "T0", default=None, lo=0.0)
         # closure constants, needed only to turn an imposed mu_i into a speed
-        p["eta0"] = _number(t, where, "eta0", default=None, lo=0.0)
-        p["e_n"] = _number(t, where, "e_n", default=None, lo=0.0, hi=1.0, hi_open=False)
-        p["phi"] = _number(t, where, "phi", default=None, lo=0.0, hi=1.0)
-        p["phi_c"] = _number(t, where, "phi_c", default=0.64, lo=0.0, hi=1.0)
+        p["eta0"] = number(t, where, "eta0", default=None, lo=0.0)
+        p["e_n"] = number(t, where, "e_n", default=None, lo=0.0, hi=1.0, hi_open=False)
+        p["phi"] = number(t, where, "phi", default=None, lo=0.0, hi=1.0)
+        p["phi_c"] = number(t, where, "phi_c", default=0.64, lo=0.0, hi=1.0)
         if p["phi"] is not None and p["phi"] >= p["phi_c"]:
             raise SceneError(f"[model] phi = {p['phi']!r}: must be below phi_c = {p['phi_c']!r}")
     return Model(name=name, params=p)
@@ -268,32 +203,31 @@ _TABLES = {"geometry", "material", "loading", "model", "numerics", "boundary", "
 BASES = ("frictionless", "fixed", "split")
 TOPS = ("load", "free_surface")
 SOLVERS = ("auto", "radial", "annulus", "axisymmetric", "planar", "meridional")
-REGULARISATIONS = ("bercovier_engelman", "papanastasiou", "capped", "barker_gray")
 
 
 def parse(data: dict, *, name: str = "scene", source: str = "") -> Scene:
     """Validate a scene given as a (TOML-decoded) dictionary."""
-    _no_unknown(data, "top level", _TABLES)
+    no_unknown(data, "top level", _TABLES)
 
-    g = _table(data, "geometry")
-    _no_unknown(g, "geometry", {"r_in", "r_out", "depth", "split_radius", "eccentricity"})
-    r_in = _number(g, "geometry", "r_in", lo=0.0, lo_open=False)
-    r_out = _number(g, "geometry", "r_out", lo=0.0)
+    g = table(data, "geometry")
+    no_unknown(g, "geometry", {"r_in", "r_out", "depth", "split_radius", "eccentricity"})
+    r_in = number(g, "geometry", "r_in", lo=0.0, lo_open=False)
+    r_out = number(g, "geometry", "r_out", lo=0.0)
     if r_out <= r_in:
         raise SceneError(f"[geometry] r_out = {r_out!r}: must exceed r_in = {r_in!r}")
-    split = _number(g, "geometry", "split_radius", default=None, lo=r_in, hi=r_out)
-    ecc = _number(g, "geometry", "eccentricity", default=0.0, lo=0.0, lo_open=False, hi=r_out - r_in)
-    geo = Geometry(r_in, r_out, _number(g, "geometry", "depth", default=None, lo=0.0), split, float(ecc))
+    split = number(g, "geometry", "split_radius", default=None, lo=r_in, hi=r_out)
+    ecc = number(g, "geometry", "eccentricity", default=0.0, lo=0.0, lo_open=False, hi=r_out - r_in)
+    geo = Geometry(r_in, r_out, number(g, "geometry", "depth", default=None, lo=0.0), split, float(ecc))
 
-    m = _table(data, "material")
-    _no_unknown(m, "material", {"d", "rho_s", "phi"})
-    mat = Material(d=_number(m, "material", "d", lo=0.0, hi=geo.gap),
-                   rho_s=_number(m, "material", "rho_s", lo=0.0),
-                   phi=_number(m, "material", "phi", default=0.6, lo=0.0, hi=1.0))
+    m = table(data, "material")
+    no_unknown(m, "material", {"d", "rho_s", "phi"})
+    mat = Material(d=number(m, "material", "d", lo=0.0, hi=geo.gap),
+                   rho_s=number(m, "material", "rho_s", lo=0.0),
+                   phi=number(m, "material", "phi", default=0.6, lo=0.0, hi=1.0))
 
-    ld = _table(data, "loading")
-    _no_unknown(ld, "loading", {"p", "U", "mu_i", "gravity"})
-    p = _number(ld, "loading", "p", lo=0.0, lo_open=False)
+    ld = table(data, "loading")
+    no_unknown(ld, "loading", {"p", "U", "mu_i", "gravity"})
+    p = number(ld, "loading", "p", lo=0.0, lo_open=False)
     if ("U" in ld) == ("mu_i" in ld):
         raise SceneError("[loading]: give exactly one of U (inner-wall speed, m/s) "
                          "or mu_i (stress ratio at the inner wall)")
@@ -302,15 +236,15 @@ def parse(data: dict, *, name: str = "scene", source: str = "") -> Scene:
         raw = ld["U"] if isinstance(ld["U"], list) else [ld["U"]]
         if not raw:
             raise SceneError("[loading] U = []: give at least one speed")
-        U = tuple(_number({"U": u}, "loading", "U", lo=0.0) for u in raw)
-    mu_i = _number(ld, "loading", "mu_i", default=None, lo=0.0)
-    gravity = _number(ld, "loading", "gravity", default=0.0, lo=0.0, lo_open=False)
+        U = tuple(number({"U": u}, "loading", "U", lo=0.0) for u in raw)
+    mu_i = number(ld, "loading", "mu_i", default=None, lo=0.0)
+    gravity = number(ld, "loading", "gravity", default=0.0, lo=0.0, lo_open=False)
     loading = Loading(p=p, U=U, mu_i=mu_i, gravity=gravity)
 
-    b = _table(data, "boundary", required=False)
-    _no_unknown(b, "boundary", {"base", "top"})
-    boundary = Boundary(base=_choice(b, "boundary", "base", BASES, default="frictionless"),
-                        top=_choice(b, "boundary", "top", TOPS, default="load"))
+    b = table(data, "boundary", required=False)
+    no_unknown(b, "boundary", {"base", "top"})
+    boundary = Boundary(base=choice(b, "boundary", "base", BASES, default="frictionless"),
+                        top=choice(b, "boundary", "top", TOPS, default="load"))
     if boundary.base == "split" and geo.split_radius is None:
         raise SceneError("[boundary] base = 'split': needs [geometry] split_radius (m)")
     if geo.split_radius is not None and boundary.base != "split":
@@ -328,32 +262,32 @@ def parse(data: dict, *, name: str = "scene", source: str = "") -> Scene:
         raise SceneError(f"[geometry] eccentricity = {geo.eccentricity!r}: an eccentric cell is solved "
                          "in plane (no base, top or gravity); allowed only with [boundary] base = "
                          "'frictionless', top = 'load' and no gravity")
-    model = _parse_model(_table(data, "model"), geo, mat)
+    model = _parse_model(table(data, "model"), geo, mat)
     if model.name == "bocquet" and mu_i is not None:
         missing = [k for k in ("eta0", "e_n", "phi", "T0") if model.params[k] is None]
         if missing:
             raise SceneError(f"[model] bocquet with imposed mu_i needs {', '.join(missing)} "
                              "(closure constants of eqs. 7.4-7.11), or impose U instead")
-    if model.name == "jop" or model.params.get("mu_I") == "jop":
+    if model.params.get("mu_I") == "jop":
         if mu_i is not None and mu_i >= model["mu_s"] + model["dmu"]:
             raise SceneError(f"[loading] mu_i = {mu_i!r}: the Jop law saturates at "
                              f"mu_s + dmu = {model['mu_s'] + model['dmu']!r}; allowed below it")
 
-    n = _table(data, "numerics", required=False)
-    _no_unknown(n, "numerics", {"degree", "cells", "h", "h_wall", "solver", "eps", "regularisation",
+    n = table(data, "numerics", required=False)
+    no_unknown(n, "numerics", {"degree", "cells", "h", "h_wall", "solver", "eps", "regularisation",
                                 "inertia"})
     num = Numerics(
-        degree=_number(n, "numerics", "degree", default=2, lo=1, hi=3,
+        degree=number(n, "numerics", "degree", default=2, lo=1, hi=3,
                        lo_open=False, hi_open=False, integer=True),
-        cells=_number(n, "numerics", "cells", default=200, lo=2, hi=1_000_000,
+        cells=number(n, "numerics", "cells", default=200, lo=2, hi=1_000_000,
                       lo_open=False, hi_open=False, integer=True),
-        h=_number(n, "numerics", "h", default=None, lo=0.0, hi=geo.gap, hi_open=False),
-        h_wall=_number(n, "numerics", "h_wall", default=None, lo=0.0, hi=geo.gap, hi_open=False),
-        solver=_choice(n, "numerics", "solver", SOLVERS, default="auto"),
-        eps=_number(n, "numerics", "eps", default=None, lo=0.0, hi=1.0),
-        regularisation=_choice(n, "numerics", "regularisation", REGULARISATIONS,
+        h=number(n, "numerics", "h", default=None, lo=0.0, hi=geo.gap, hi_open=False),
+        h_wall=number(n, "numerics", "h_wall", default=None, lo=0.0, hi=geo.gap, hi_open=False),
+        solver=choice(n, "numerics", "solver", SOLVERS, default="auto"),
+        eps=number(n, "numerics", "eps", default=None, lo=0.0, hi=1.0),
+        regularisation=choice(n, "numerics", "regularisation", REGULARISATIONS,
                                default="bercovier_engelman"),
-        inertia=_boolean(n, "numerics", "inertia", default=False),
+        inertia=boolean(n, "numerics", "inertia", default=False),
     )
     if num.inertia and num.solver not in ("auto", "meridional"):
         why = {"planar": "the planar solver is Stokes (no convective term)"}.get(
@@ -368,9 +302,9 @@ def parse(data: dict, *, name: str = "scene", source: str = "") -> Scene:
     if (num.inertia or num.solver == "meridional") and geo.depth is None:
         asked = "inertia = true" if num.inertia else "solver = 'meridional'"
         raise SceneError(f"[numerics] {asked}: the full r-z solver needs [geometry] depth (m)")
-    meta = _table(data, "scene", required=False)
-    _no_unknown(meta, "scene", {"name", "description"})
-    dem = _table(data, "dem", required=False)
+    meta = table(data, "scene", required=False)
+    no_unknown(meta, "scene", {"name", "description"})
+    dem = table(data, "dem", required=False)
     return Scene(geo, mat, loading, model, num, boundary, dict(dem),
                  name=str(meta.get("name", name)), source=source)
 
@@ -390,4 +324,4 @@ def load(path: str | Path) -> Scene:
 
 def default_path() -> Path:
     """The bundled default scene: the seed thesis's annular Couette cell."""
-    return Path(__file__).parent / "scenes" / "couette_seed.toml"
+    return Path(__file__).parent.parent / "scenes" / "couette_seed.toml"

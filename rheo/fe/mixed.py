@@ -1,6 +1,6 @@
 r"""Taylor-Hood velocity-pressure-fluidity core of the incompressible coupled
-solvers: the full r-z formulation (:mod:`rheo.meridional`) and the in-plane
-annulus (:mod:`rheo.planar`).
+solvers: the full r-z formulation (:mod:`rheo.fe.meridional`) and the in-plane
+annulus (:mod:`rheo.solvers.planar`).
 
 A :class:`Kinematics` object supplies the geometry: the strain rate D(u) of
 the velocity components, the divergence, the volume weight (r for r-z, 1 in
@@ -12,10 +12,10 @@ plane) and the convective acceleration.  On that, with
     \qquad \int w\, q\,\nabla\cdot u = 0,
 
 plus, for the nonlocal model, the log-fluidity equation of
-:class:`rheo.coupled.SwirlProblem` (weight w, zero flux).  Nonlocal:
+:class:`rheo.fe.swirl.SwirlProblem` (weight w, zero flux).  Nonlocal:
 :math:`\eta = p_\epsilon/(g + \epsilon g_*)`, :math:`\mu = \dot\gamma/(g + \epsilon g_*)`,
 :math:`g_{loc}(\mu, p_\epsilon)`; local: :math:`\eta = p_\epsilon\mu(I)/\dot\gamma`
-(regularisations of :data:`rheo.coupled.REGULARISATIONS`).  The pressure is an
+(regularisations of :data:`rheo.laws.mu_I.REGULARISATIONS`).  The pressure is an
 unknown, so the rheology sees the smooth floor
 :math:`p_\epsilon = (p + \sqrt{p^2 + (\epsilon_p p_{ref})^2})/2` (default
 :math:`\epsilon_p = 10^{-3}`): positive at a free surface and during Newton.
@@ -39,9 +39,11 @@ from __future__ import annotations
 import basix.ufl
 import numpy as np
 
-from . import constitutive as law
-from ._dolfinx import PETSc, dolfinx, ufl
-from .coupled import REGULARISATIONS, NewtonDriver, SwirlProblem, smooth_floor
+from .. import laws as law
+from ..laws.mu_I import REGULARISATIONS
+from .backend import PETSc, dolfinx, ufl
+from .conditions import smooth_floor
+from .newton import Newton
 
 fem = dolfinx.fem
 
@@ -77,7 +79,7 @@ def _bc_value(value, U_ref):
     return lambda X: np.full(X.shape[1], float(value) / U_ref)
 
 
-class StokesFluidity(NewtonDriver):
+class StokesFluidity:
     """Compiled mixed problem; see the module docstring.
 
     Parameters
@@ -171,8 +173,13 @@ class StokesFluidity(NewtonDriver):
                            "snes_max_it": 60, "ksp_type": "preonly", "pc_type": "lu",
                            "pc_factor_mat_solver_type": "mumps"})
         self.snes = self.problem.solver
-        self._F_form = fem.form(self.F)
-        self.history: list = []
+        self.driver = Newton(self.problem, w=self.w, w_old=self._w_old, F_form=fem.form(self.F),
+                             bcs=self.bcs, inv_dtau=self.c["inv_dtau"], label=model)
+
+    @property
+    def history(self) -> list:
+        """(label, residual norms) of every Newton solve of the last solve."""
+        return self.driver.history
 
     # ------------------------------------------------------------------ forms
     def _residual(self, u_hat, p_hat, ell, tests, unknown):
@@ -186,8 +193,7 @@ class StokesFluidity(NewtonDriver):
         gd = ufl.sqrt(2 * ufl.inner(D, D) + delta**2)
         p_eps = smooth_floor(p, c["eps_p"] * P0)
         prm = self.params
-        lp = {k: prm[k] for k in ("mu_s", "b", "dmu", "I0") if k in prm}
-        lp["mu_I"] = prm.get("mu_I", "linear")
+        lp = law.mu_params(prm)
         F_g, exprs = 0, {"gammadot": gd, "p": p}
         if self.model == "cooperative":
             s = tests[2]
@@ -203,8 +209,8 @@ class StokesFluidity(NewtonDriver):
             exprs["g"] = g
         else:
             gd_cap = ufl.sqrt(2 * ufl.inner(D, D) + (1e-3 * delta) ** 2)
-            eta = SwirlProblem._local_viscosity(gd, gd_cap, p_eps, self.rho_s, self.d, lp, delta,
-                                                self.regularisation)
+            eta = law.regularised_viscosity(gd, gd_cap, p_eps, self.rho_s, self.d, lp, delta,
+                                            self.regularisation)
             mu = eta * gd / p_eps
         exprs["mu"], exprs["eta"] = mu, eta
         S = L / P0                                                # momentum per unit p_ref / L
@@ -263,4 +269,4 @@ class StokesFluidity(NewtonDriver):
 
     def newton(self, label="steady Newton"):
         """One Newton solve from the current state: (converged, residual history)."""
-        return self._newton(label)
+        return self.driver.step(label)

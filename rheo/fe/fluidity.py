@@ -31,22 +31,14 @@ import warnings
 
 import numpy as np
 
-from . import constitutive as law
-from ._dolfinx import PETSc, dolfinx, ufl
-from .domain import INNER_WALL, OUTER_WALL, Domain
+from .. import laws as law
+from ..core.errors import SolverError
+from .backend import PETSc, dolfinx, ufl
+from .domain import INNER_WALL, OUTER_WALL, Domain, evaluate
 
 fem = dolfinx.fem
 
 COOPERATIVE, GRADIENT = "cooperative", "gradient_expansion"
-
-
-class SolverError(RuntimeError):
-    """A solve that did not converge; ``history`` holds the residual norms."""
-
-    def __init__(self, message: str, history=()):
-        self.history = list(history)
-        hist = ", ".join(f"{h:.3e}" for h in self.history) or "none recorded"
-        super().__init__(f"{message}; residual history: [{hist}]")
 
 
 class FluidityProblem:
@@ -56,7 +48,7 @@ class FluidityProblem:
     ----------
     domain : Domain
     model : "cooperative" or "gradient_expansion"
-    params : model parameters (as in :class:`rheo.scene.Model`)
+    params : model parameters (as in :class:`rheo.core.scene.Model`)
     d, rho_s, p : grain diameter (m), grain density (kg/m^3), pressure (Pa)
     degree : Lagrange element degree
     source : optional callable R -> UFL expression added to the right-hand
@@ -68,6 +60,8 @@ class FluidityProblem:
         if model not in (COOPERATIVE, GRADIENT):
             raise ValueError(f"model = {model!r}: allowed {COOPERATIVE}, {GRADIENT}")
         self.domain, self.model, self.degree = domain, model, degree
+        self.no_flow = False            # set by each gradient-expansion solve
+        self.history: list = []
         self.law = params.get("mu_I", "linear")
         msh = domain.mesh
         V = fem.functionspace(msh, ("Lagrange", degree))
@@ -100,8 +94,7 @@ class FluidityProblem:
         self._prefix = f"rheo_{model}_{id(self)}_"
 
         if model == COOPERATIVE:
-            lp = {k: c[k] for k in ("mu_s", "b", "dmu", "I0") if k in c}
-            lp["mu_I"] = self.law
+            lp = law.mu_params({**c, "mu_I": self.law})
             k = law.inv_xi_squared(self.mu, c["mu_s"], c["A"], c["d"],
                                    None if self.xi_max is None else c["xi_max"])
             g_loc = law.g_local(self.mu, c["p"], c["rho_s"], c["d"], lp)
@@ -199,7 +192,7 @@ class FluidityProblem:
 
     def warn_if_no_flow(self) -> None:
         """Warn when the last gradient-expansion solve found only I = 0 above yield."""
-        if getattr(self, "no_flow", False):
+        if self.no_flow:
             warnings.warn(f"gradient expansion at mu_i = {float(self.c['mu_i'].value):g}: the "
                           "steady solution is I = 0 (no flow); with these walls the yielded "
                           "layer is too thin to sustain flow against the nonlocal term",
@@ -214,3 +207,30 @@ class FluidityProblem:
     def wall_speed(self) -> float:
         """v(r_in) = r_in omega(r_in) (m/s)."""
         return self.domain.r_in * self.omega_in()
+
+    def couette_fields(self, r) -> dict:
+        """Fields of the current solution at sorted radii ``r`` (m) in [r_in, r_out]:
+        g (1/s), I, gammadot (1/s), mu, and v (m/s), omega (rad/s) with the outer
+        wall at rest, integrated (:func:`rheo.laws.couette_velocity`) on r and r_out."""
+        r = np.asarray(r, float)
+        c, dom = self.c, self.domain
+        mu_i, d, p, rho_s = (float(c[k].value) for k in ("mu_i", "d", "p", "rho_s"))
+
+        def unknown_at(s):
+            pts = np.zeros((np.size(s), 3))
+            pts[:, 0] = np.clip(s, dom.r_in, dom.r_out)
+            return evaluate(self.u, pts)[:, 0]
+
+        if self.model == COOPERATIVE:
+            def gd_of(s):
+                return law.stress_ratio_couette(s, dom.r_in, mu_i) * unknown_at(s)
+        else:
+            def gd_of(s):
+                return law.shear_rate_from_I(unknown_at(s), d, p, rho_s)
+        mu = law.stress_ratio_couette(r, dom.r_in, mu_i)
+        gd = gd_of(r)
+        grid = np.unique(np.append(r, dom.r_out))
+        v, omega = law.couette_velocity(grid, gd_of)
+        return {"g": gd / mu, "I": law.inertial_number(gd, d, p, rho_s), "gammadot": gd, "mu": mu,
+                "v": np.interp(r, grid, v), "omega": np.interp(r, grid, omega), "shear_rate": gd_of}
+

@@ -3,7 +3,8 @@
 The binary wheel ships its MPI and PETSc libraries in ``dolfinx_solver``;
 that module must be imported before ``dolfinx`` or loading fails with
 ``libmpi.so.12`` not found.  Every module of this project imports dolfinx
-from here and never directly.
+from here (``rheo.fe.backend``) and never directly; so does
+:mod:`meshes`.
 """
 import dolfinx_solver  # noqa: F401  (must precede dolfinx)
 import dolfinx

@@ -21,6 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .errors import ProfileError
 from .provenance import atomic_write_text, command, commit, versions
 
 #: SI units of the field names used across the project.
@@ -42,10 +43,6 @@ def unit_of(name: str) -> str:
     if base.startswith("sigma_"):
         return "Pa"
     return UNITS.get(base, "1")
-
-
-class ProfileError(ValueError):
-    """Malformed or mismatched profile data."""
 
 
 @dataclass

@@ -6,7 +6,8 @@ Writes the radial profile at mid-depth (and, for split-bottom cells, at the
 surface), an r-z grid profile, and XDMF fields for ParaView.
 
 :class:`MeridionalSolver` does the same with the full r-z Taylor-Hood problem
-(:mod:`rheo.meridional`: u_r, u_z, u_theta, p, optional inertia), chosen by
+(:mod:`rheo.fe.meridional`, :mod:`rheo.solvers.meridional`: u_r, u_z, u_theta, p,
+optional inertia), chosen by
 ``[numerics] solver = "meridional"`` or ``inertia = true``; its profiles add
 the meridional velocity (v_r, v_z), the solved pressure p and, in the
 metadata, the size of the secondary flow.
@@ -14,7 +15,6 @@ metadata, the size of the secondary flow.
 from __future__ import annotations
 
 import warnings
-from pathlib import Path
 
 import numpy as np
 from scipy.optimize import curve_fit
@@ -22,14 +22,20 @@ from scipy.special import erf
 
 import meshes
 
-from . import constitutive as law
-from ._dolfinx import dolfinx
-from .coupled import Load, SwirlProblem, Walls
-from .profile import Profile
-from .scene import Scene, SceneError
+from .. import laws as law
+from ..core.errors import SceneError
+from ..core.profile import Profile
+from ..core.scene import Scene
+from ..fe.conditions import Load, Walls
+from ..fe.output import sample
+from ..fe.swirl import SwirlProblem
+from .base import Result
 
 
-def _walls(scene: Scene, U: float) -> Walls:
+def walls(scene: Scene, U: float) -> Walls:
+    """Wall speeds of a scene's r-z cell at drive speed U (m/s): the inner
+    cylinder (or, for a split base, the disc and the cylinder turning with it)
+    and the fixed outer wall and base."""
     geo, bnd = scene.geometry, scene.boundary
     vel = {"outer_wall": 0.0}
     if bnd.base == "split":
@@ -50,7 +56,7 @@ class AxisymmetricSolver:
     """Coupled velocity-fluidity (or local mu(I)) solve of a scene in r-z."""
 
     #: recorded in the profiles' metadata
-    SOLVER = "r-z coupled swirl (rheo.coupled)"
+    SOLVER = "r-z coupled swirl (rheo.fe.swirl)"
 
     def __init__(self, scene: Scene):
         m = scene.model
@@ -76,7 +82,7 @@ class AxisymmetricSolver:
         params = dict(sc.model.params)
         params["fluidity_bc"] = "zero_flux"
         return ((self.tagged, sc.model.name, params),
-                dict(d=sc.material.d, load=self.load, walls=_walls(sc, U), U_ref=U,
+                dict(d=sc.material.d, load=self.load, walls=walls(sc, U), U_ref=U,
                      degree=sc.numerics.degree, eps=sc.numerics.eps,
                      regularisation=sc.numerics.regularisation))
 
@@ -90,9 +96,15 @@ class AxisymmetricSolver:
             self.problems[U] = self._make_problem(U)
         return self.problems[U]
 
-    def solve(self, U: float, verbose: bool = False) -> dict:
-        """Solve at wall speed U; returns {"mid": Profile, "surface": Profile,
-        "rz": Profile, "problem": SwirlProblem}."""
+    def solve(self, U: float | None = None, mu_i: float | None = None, *,
+              verbose: bool = False) -> Result:
+        """Solve at wall speed U (m/s).  The Result's profile is the radial line
+        at mid-depth; its profiles are ``surface_profile`` (the line at the top)
+        and ``rz`` (a 41-level r-z grid); its fields are v, gammadot, mu (and g).
+        For a split base the metadata of both lines add ``shear_zone``
+        (:func:`shear_zone` of the surface angular velocity)."""
+        if mu_i is not None or U is None:
+            raise SceneError("[loading] mu_i: the r-z solver imposes wall speeds; give U")
         if self.scene.model.params.get("fluidity_bc", "zero") == "zero" and self.scene.model.name == "cooperative":
             note = ("[model] fluidity_bc 'zero' replaced by 'zero_flux' (g = 0 on a wall makes the "
                     "viscosity p/g infinite; the r-z solver uses Henann-Kamrin's zero-flux walls)")
@@ -105,22 +117,33 @@ class AxisymmetricSolver:
         prob.solve(verbose=verbose)
         geo = self.scene.geometry
         fields = prob.fields()
-        out = {"problem": prob}
+        lines = {}
         r = np.linspace(geo.r_in, geo.r_out, 161)
         for key, z in (("mid", 0.5 * geo.depth), ("surface", geo.depth)):
-            out[key] = self._line(fields, r, z, U, prob, note)
+            lines[key] = self._line(fields, r, z, U, prob, note)
+        mid, surface = lines["mid"], lines["surface"]
         nz = 41
         R, Z = np.meshgrid(r[::4], np.linspace(0, geo.depth, nz), indexing="ij")
-        vals = _sample(fields, np.column_stack([R.ravel(), Z.ravel()]))
-        out["rz"] = Profile({"r": R.ravel(), "z": Z.ravel()},
-                            {k: v for k, v in vals.items()}, meta=self._meta(U, prob, note, "r-z grid"))
-        out["fields"] = fields
+        vals = sample(fields, np.column_stack([R.ravel(), Z.ravel()]))
+        rz = Profile({"r": R.ravel(), "z": Z.ravel()},
+                     {k: v for k, v in vals.items()}, meta=self._meta(U, prob, note, "r-z grid"))
         if geo.r_in > 0:     # stress ratio at the inner wall, at mid-depth
-            out["mid"].meta["mu_i"] = float(out["mid"]["mu"][0])
-        return out
+            mid.meta["mu_i"] = float(mid["mu"][0])
+        res = Result(mid, profiles={"surface_profile": surface, "rz": rz}, fields=fields,
+                     mesh=self.tagged.mesh, problem=prob,
+                     outputs={"rz": {"rz": "v"}})
+        self._finish(res, U)
+        if self.scene.boundary.base == "split":
+            zone = shear_zone(surface.r, surface["omega"], U / geo.split_radius)
+            mid.meta["shear_zone"] = surface.meta["shear_zone"] = zone
+            res.outputs = {"surface_profile": {"plot": None, "suffix": " (surface)"}, **res.outputs}
+        return res
+
+    def _finish(self, res: Result, U: float) -> None:
+        """Hook of subclasses to add to a Result (metadata) before it is returned."""
 
     def _line(self, fields, r, z, U, prob, note):
-        vals = _sample(fields, np.column_stack([r, np.full_like(r, z)]))
+        vals = sample(fields, np.column_stack([r, np.full_like(r, z)]))
         sc = self.scene
         p = float(self.load(z))        # lithostatic; the full r-z solve has p as a field
         v = vals["v"]
@@ -150,57 +173,6 @@ class AxisymmetricSolver:
                              "dofs": prob.W.dofmap.index_map.size_global * prob.W.dofmap.index_map_bs},
                 "newton": [(label, len(h) - 1) for label, h in prob.history],
                 "note": note, "scene_toml": sc.source}
-
-    def write_fields(self, fields: dict, path: str | Path) -> Path:
-        """XDMF file of the solution fields (P1 interpolants) for ParaView."""
-        path = Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        msh = self.tagged.mesh
-        V1 = dolfinx.fem.functionspace(msh, ("Lagrange", 1))
-        with dolfinx.io.XDMFFile(msh.comm, str(path), "w") as xf:
-            xf.write_mesh(msh)
-            for name, f in fields.items():
-                f1 = dolfinx.fem.Function(V1, name=name)
-                f1.interpolate(f)
-                xf.write_function(f1)
-        return path
-
-
-class MeridionalSolver(AxisymmetricSolver):
-    """Full r-z Taylor-Hood solve of a scene (:class:`rheo.meridional.MeridionalProblem`),
-    started from the swirl-only solution; ``[numerics] inertia`` switches on
-    rho (u.grad)u.  Same mesh, walls, load and outputs as the swirl route."""
-
-    SOLVER = "full r-z Taylor-Hood (rheo.meridional)"
-
-    def __init__(self, scene: Scene):
-        super().__init__(scene)
-        self.inertia = bool(getattr(scene.numerics, "inertia", False))
-
-    def _make_problem(self, U: float):
-        from .meridional import MeridionalProblem
-        args, kw = self._problem_args(U)
-        return MeridionalProblem(*args, **kw, inertia=self.inertia)
-
-    def solve(self, U: float, verbose: bool = False) -> dict:
-        """As :meth:`AxisymmetricSolver.solve`; every profile's metadata adds
-        ``inertia``, ``secondary`` (max |u_r|, |u_z|, |u_theta| (m/s) and
-        |p - p_lith| (Pa) over the dofs), ``u_sec_max`` (max |(u_r, u_z)|, m/s)
-        and ``dp_max`` (Pa)."""
-        out = super().solve(U, verbose=verbose)
-        sec = out["problem"].secondary()
-        for key in ("mid", "surface", "rz"):
-            out[key].meta.update(inertia=self.inertia, secondary=sec, u_sec_max=sec["u_sec"],
-                                 dp_max=sec["dp"])
-        return out
-
-
-def _sample(fields: dict, rz: np.ndarray) -> dict:
-    """Evaluate fields at (r, z) points on every rank and combine (MPI-safe)."""
-    from .domain import evaluate_global
-    pts = np.zeros((len(rz), 3))
-    pts[:, :2] = rz
-    return {name: evaluate_global(f, pts) for name, f in fields.items()}
 
 
 def shear_zone(r: np.ndarray, omega: np.ndarray, omega_disc: float) -> dict:

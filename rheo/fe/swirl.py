@@ -40,159 +40,25 @@ four regularisations of the rigid limit, at shear-rate scale
 
 Globalisation: a start from a Newtonian swirl field, pseudo-transient
 continuation in the fluidity (switched evolution relaxation), then a steady
-Newton solve; non-convergence raises :class:`rheo.fluidity.SolverError` with
+Newton solve; non-convergence raises :class:`rheo.core.errors.SolverError` with
 the residual history.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
-
 import basix.ufl
 import numpy as np
 
-from . import constitutive as law
-from ._dolfinx import MPI, PETSc, dolfinx, ufl
-from .fluidity import SolverError
+from .. import laws as law
+from ..core.errors import SolverError
+from ..laws.mu_I import REGULARISATIONS
+from .backend import MPI, PETSc, dolfinx, ufl
+from .conditions import Load, Walls, smooth_floor, wall_values
+from .newton import Newton
 
 fem = dolfinx.fem
-REGULARISATIONS = ("bercovier_engelman", "papanastasiou", "capped", "barker_gray")
 
 
-@dataclass
-class Walls:
-    """Boundary conditions by physical-tag name.
-
-    velocity : tag -> angular velocity Omega (rad/s) of a rigid wall, u = Omega r,
-        or a callable X -> u (m/s) at points X (3, n).  Tags not listed are
-        traction-free (frictionless walls, free surface).
-    """
-    velocity: dict = field(default_factory=dict)
-
-
-@dataclass
-class Load:
-    """Pressure field p(z) = p_top + rho_s phi gravity (depth - z) (Pa)."""
-    p_top: float
-    depth: float
-    rho_s: float
-    gravity: float = 0.0
-    phi: float = 0.6
-
-    @property
-    def p_ref(self) -> float:
-        """Pressure scale (Pa): the larger of the top load and the base weight."""
-        return max(self.p_top, self.rho_s * self.phi * self.gravity * self.depth)
-
-    def __call__(self, z):
-        return self.p_top + self.rho_s * self.phi * self.gravity * (self.depth - z)
-
-
-def _wall_values(omega, U_ref):
-    """Interpolation callable of the scaled wall velocity u/U_ref."""
-    if callable(omega):
-        return lambda X: omega(X) / U_ref
-    return lambda X: float(omega) / U_ref * X[0]
-
-
-def _barker_gray_mu(I, p):
-    """Partially regularised Jop law after Barker & Gray (2017): below I_N,
-    mu = sqrt(alpha / ln(A_- / I)), which tends to 0 as I -> 0 (so the
-    viscosity stays finite) and keeps the system well posed.  alpha and A_-
-    are chosen here for C1 continuity with the Jop law at I_N (default
-    I0/10, scene key ``I_N``), a simplification of their eq. (6.6) fit."""
-    mu_s, dmu, I0 = p["mu_s"], p["dmu"], p["I0"]
-    I_N = p.get("I_N", 0.1 * I0)
-    mu_N = law.mu_jop(I_N, mu_s, dmu, I0)
-    slope_N = dmu * I0 / (I0 + I_N) ** 2                  # d mu / dI of the Jop law at I_N
-    alpha = mu_N**3 / (2.0 * I_N * slope_N)               # matches the slope
-    A_minus = I_N * np.exp(alpha / mu_N**2)               # matches the value
-    low = ufl.sqrt(alpha / ufl.ln(A_minus / ufl.max_value(I, 1e-300)))
-    return ufl.conditional(ufl.lt(I, I_N), low, law.mu_jop(I, mu_s, dmu, I0))
-
-
-def smooth_floor(p, p_min):
-    r"""Smooth positive floor of a pressure: :math:`(p + \sqrt{p^2 + p_{min}^2})/2`.
-
-    Equal to p up to :math:`p_{min}^2/(4p)` where :math:`p \gg p_{min}`, and
-    to :math:`p_{min}/2` at p = 0; used inside :math:`\eta = p/g`, :math:`\mu`
-    and :math:`g_{loc}` so that they stay positive where the pressure vanishes
-    (free surface) or, as an unknown, dips below zero during Newton."""
-    return 0.5 * (p + ufl.sqrt(p * p + p_min * p_min))
-
-
-class NewtonDriver:
-    """Newton solves, pseudo-time continuation in the log-fluidity and the
-    final checks, shared by the coupled problems (:class:`SwirlProblem`,
-    :class:`rheo.meridional.MeridionalProblem`, :class:`rheo.planar.PlanarProblem`).
-
-    Needs: ``problem`` (NonlinearProblem), ``snes``, ``w``, ``_w_old``,
-    ``_F_form``, ``bcs``, ``c["inv_dtau"]``, ``history``, ``model``, ``W``.
-    """
-
-    def _newton(self, label):
-        self.snes.setConvergenceHistory(reset=True)
-        self.problem.solve()
-        reason = self.snes.getConvergedReason()
-        hist = [float(h) for h in self.snes.getConvergenceHistory()[0]]
-        self.history.append((label, hist))
-        return reason > 0, hist
-
-    def _pseudo_time(self, inv_dtau0, max_steps, verbose):
-        """Pseudo-time steps in the fluidity with switched evolution relaxation."""
-        inv_dtau, first, last = inv_dtau0, None, None
-        for step in range(max_steps):
-            self._w_old.x.array[:] = self.w.x.array
-            self.c["inv_dtau"].value = inv_dtau
-            ok, hist = self._newton(f"pseudo-time {step}: 1/dtau = {inv_dtau:.2e}")
-            if not ok:
-                self.w.x.array[:] = self._w_old.x.array
-                inv_dtau *= 10.0
-                continue
-            res = self._steady_residual()
-            if verbose:
-                print(f"  pseudo-time {step}: 1/dtau = {inv_dtau:.2e}, {len(hist) - 1} Newton its, "
-                      f"steady residual {res:.3e}")
-            first = res if first is None else first
-            if last is not None:
-                inv_dtau *= min(max(res / last, 0.05), 2.0)
-            last = res
-            # steady: the time step no longer matters, or nothing changes any more
-            if inv_dtau < 1e-6 or res < 1e-8 * first or len(hist) == 1:
-                break
-        self.c["inv_dtau"].value = 0.0
-
-    def _steady_residual(self) -> float:
-        saved = float(self.c["inv_dtau"].value)
-        self.c["inv_dtau"].value = 0.0
-        b = fem.petsc.assemble_vector(self._F_form)
-        b.ghostUpdate(addv=PETSc.InsertMode.ADD, mode=PETSc.ScatterMode.REVERSE)
-        fem.petsc.set_bc(b, self.bcs, self.w.x.petsc_vec, -1.0)
-        self.c["inv_dtau"].value = saved
-        return b.norm()
-
-    def _globalise(self, what, inv_dtau0, max_steps, verbose):
-        """Rounds of pseudo-time, each ended by a steady Newton solve, from the
-        current state; raises SolverError with the residual history."""
-        for attempt in range(3):
-            self._pseudo_time(inv_dtau0, max_steps, verbose)
-            ok, hist = self._newton(f"steady Newton after pseudo-time round {attempt}")
-            if verbose:
-                print(f"  steady Newton: {len(hist) - 1} its, |F| {hist[0]:.3e} -> {hist[-1]:.3e}")
-            if ok:
-                return self._checked(hist)
-            inv_dtau0 = max(inv_dtau0 / 10, 1.0)
-        raise SolverError(f"{what} ({self.model}) did not converge after 3 rounds "
-                          f"of pseudo-time continuation (SNES reason {self.snes.getConvergedReason()})",
-                          hist)
-
-    def _checked(self, hist):
-        finite = self.W.mesh.comm.allreduce(bool(np.all(np.isfinite(self.w.x.array))), op=MPI.LAND)
-        if not finite:
-            raise SolverError(f"coupled solve ({self.model}): non-finite solution", hist)
-        return self.w
-
-
-class SwirlProblem(NewtonDriver):
+class SwirlProblem:
     """Compiled coupled problem on a :class:`meshes.tagged.TaggedMesh` of the
     r-z half-section (x = r, y = z).
 
@@ -211,7 +77,7 @@ class SwirlProblem(NewtonDriver):
     regularisation : for ``model = "local"``, one of :data:`REGULARISATIONS`
     p_floor : optional pressure (Pa): p -> :func:`smooth_floor` (p, p_floor) in
         eta, mu and g_loc (default None: the lithostatic p itself); the full
-        r-z solver (:mod:`rheo.meridional`) starts from this problem with its
+        r-z solver (:mod:`rheo.fe.meridional`) starts from this problem with its
         own floor
     sources : optional (f_u, f_g), callables (r, z) -> UFL expressions added to
         the right-hand sides of the strong momentum (N/m^3) and fluidity
@@ -273,8 +139,7 @@ class SwirlProblem(NewtonDriver):
         delta = self.c["eps"] * U_ref / H                        # shear-rate floor (1/s)
         gd = ufl.sqrt(ufl.inner(s, s) + delta**2)
         self.gammadot_expr = gd
-        lp = {k: params[k] for k in ("mu_s", "b", "dmu", "I0") if k in params}
-        lp["mu_I"] = params.get("mu_I", "linear")
+        lp = law.mu_params(params)
 
         if nonlocal_:
             g = self.g_star * ufl.exp(ell)
@@ -291,7 +156,7 @@ class SwirlProblem(NewtonDriver):
         else:
             # capped law: the cap must bind, so its own rate keeps only a tiny floor
             gd_cap = ufl.sqrt(ufl.inner(s, s) + (1e-3 * delta) ** 2)
-            eta = self._local_viscosity(gd, gd_cap, p, rho_s, d, lp, delta, regularisation)
+            eta = law.regularised_viscosity(gd, gd_cap, p, rho_s, d, lp, delta, regularisation)
             F_g = 0
             self.mu_expr = eta * gd / p
             self.g_expr = None
@@ -306,7 +171,7 @@ class SwirlProblem(NewtonDriver):
         self.bcs = []
         for name, omega in walls.velocity.items():
             val = fem.Function(self.Vu)
-            val.interpolate(_wall_values(omega, U_ref))
+            val.interpolate(wall_values(omega, U_ref))
             if nonlocal_:
                 dofs = fem.locate_dofs_topological((self.W.sub(0), self.Vu), fdim, tagged.facets(name))
                 self.bcs.append(fem.dirichletbc(val, dofs, self.W.sub(0)))
@@ -321,29 +186,13 @@ class SwirlProblem(NewtonDriver):
                            "ksp_type": "preonly", "pc_type": "lu",
                            "pc_factor_mat_solver_type": "mumps"})
         self.snes = self.problem.solver
-        self._F_form = fem.form(self.F)
-        self.history: list = []
+        self.driver = Newton(self.problem, w=self.w, w_old=self._w_old, F_form=fem.form(self.F),
+                             bcs=self.bcs, inv_dtau=self.c["inv_dtau"], label=model)
 
-    @staticmethod
-    def _local_viscosity(gd, gd_raw, p, rho_s, d, lp, delta, kind):
-        """Effective viscosity p mu(I)/gammadot of the local law, regularised."""
-        def mu_of(rate):
-            I = law.inertial_number(rate, d, p, rho_s)
-            if kind == "barker_gray":
-                return _barker_gray_mu(I, lp)
-            if lp["mu_I"] == "jop":
-                return law.mu_jop(I, lp["mu_s"], lp["dmu"], lp["I0"])
-            return law.mu_linear(I, lp["mu_s"], lp["b"])
-
-        if kind in ("bercovier_engelman", "barker_gray"):
-            return p * mu_of(gd) / gd
-        rate_part = p * (mu_of(gd) - lp["mu_s"]) / gd                # smooth, finite at rest
-        if kind == "papanastasiou":
-            return p * lp["mu_s"] * (1.0 - ufl.exp(-gd / delta)) / gd + rate_part
-        # capped: eta = min(p mu_s/gammadot, p mu_s/delta) as a smooth 4-norm minimum
-        # (a hard min has a kink on which Newton stalls)
-        raw, cap = p * lp["mu_s"] / gd_raw, p * lp["mu_s"] / delta
-        return (raw**-4 + cap**-4) ** -0.25 + rate_part
+    @property
+    def history(self) -> list:
+        """(label, residual norms) of every Newton solve of the last :meth:`solve`."""
+        return self.driver.history
 
     # ------------------------------------------------------------------ start
     def newtonian_start(self, mu0: float | None = None):
@@ -361,7 +210,7 @@ class SwirlProblem(NewtonDriver):
         bcs = []
         for name, omega in self.walls.velocity.items():
             val = fem.Function(Vu)
-            val.interpolate(_wall_values(omega, self.U_ref))
+            val.interpolate(wall_values(omega, self.U_ref))
             bcs.append(fem.dirichletbc(val, fem.locate_dofs_topological(Vu, fdim, self.tagged.facets(name))))
         u0 = fem.petsc.LinearProblem(a, L, bcs=bcs, petsc_options_prefix=f"rheo_swirl0_{id(self)}_",
                                      petsc_options={"ksp_type": "preonly", "pc_type": "lu",
@@ -385,7 +234,7 @@ class SwirlProblem(NewtonDriver):
         on the same mesh and walls (robust by continuation in eps): u from
         it, and g = gammadot/mu of that flow, i.e. a fluidity consistent with
         the local rheology everywhere."""
-        params = {k: v for k, v in self.params.items() if k in ("mu_s", "b", "dmu", "I0", "mu_I")}
+        params = law.mu_params(self.params)
         loc = SwirlProblem(self.tagged, "local", params, d=self.d, load=self.load, walls=self.walls,
                            U_ref=self.U_ref, degree=self.degree, eps=eps, p_floor=self.p_floor)
         loc.solve()
@@ -422,7 +271,7 @@ class SwirlProblem(NewtonDriver):
         down to the target."""
         if eps is not None:
             self.c["eps"].value = eps
-        self.history = []
+        self.driver.reset()
         comm = self.W.mesh.comm
         from_rest = not comm.allreduce(bool(np.any(self.w.x.array)), op=MPI.LOR)
         if self.model == "cooperative":
@@ -435,34 +284,34 @@ class SwirlProblem(NewtonDriver):
                     make()
                 start = self.w.x.array.copy()
                 self.snes.setTolerances(max_it=25)          # a quick try from each start
-                ok, hist = self._newton("steady Newton from " + (make.__name__ if make else "the given state"))
+                ok, hist = self.driver.step("steady Newton from " + (make.__name__ if make else "the given state"))
                 self.snes.setTolerances(max_it=max_it)
                 if verbose:
                     print(f"  Newton from {make.__name__ if make else 'the given state'}: "
                           f"{'converged' if ok else 'failed'} in {len(hist) - 1} its")
                 if ok:
-                    return self._checked(hist)
+                    return self.driver.checked(hist)
             self.w.x.array[:] = start            # globalise: pseudo-time from the start
-            return self._globalise("coupled swirl solve", inv_dtau0, max_steps, verbose)
+            return self.driver.globalise("coupled swirl solve", inv_dtau0, max_steps, verbose)
         if from_rest:
             self.newtonian_start()
         # viscoplastic local law: continuation in the regularisation, largest first
         target = float(self.c["eps"].value)
         for e in 10.0 ** np.arange(1.0, np.log10(target) - 1e-9, -0.5):
             self.c["eps"].value = e
-            ok, hist = self._newton(f"continuation eps = {e:.0e}")
+            ok, hist = self.driver.step(f"continuation eps = {e:.0e}")
             if verbose:
                 print(f"  eps = {e:.0e}: {len(hist) - 1} Newton its")
             if not ok:
                 raise SolverError(f"local mu(I) continuation failed at eps = {e:g}", hist)
         self.c["eps"].value = target
-        ok, hist = self._newton("steady Newton")
+        ok, hist = self.driver.step("steady Newton")
         if verbose:
             print(f"  steady Newton: {len(hist) - 1} its, |F| {hist[0]:.3e} -> {hist[-1]:.3e}")
         if not ok:
             raise SolverError(f"coupled swirl solve ({self.model}) did not converge: SNES reason "
                               f"{self.snes.getConvergedReason()}", hist)
-        return self._checked(hist)
+        return self.driver.checked(hist)
 
     # ------------------------------------------------------------------ output
     def fields(self) -> dict:

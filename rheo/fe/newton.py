@@ -1,0 +1,106 @@
+"""Newton solves with pseudo-time continuation in the log-fluidity, shared by
+the coupled problems (:class:`rheo.fe.swirl.SwirlProblem`,
+:class:`rheo.fe.mixed.StokesFluidity` and its meridional and planar forms).
+
+A :class:`Newton` is built by a problem from its compiled pieces and holds
+the residual history; the problem calls :meth:`Newton.step`,
+:meth:`Newton.globalise` and :meth:`Newton.checked`.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from ..core.errors import SolverError
+from .backend import MPI, PETSc, dolfinx
+
+fem = dolfinx.fem
+
+
+class Newton:
+    """Newton driver of one compiled nonlinear problem.
+
+    Parameters
+    ----------
+    problem : dolfinx ``fem.petsc.NonlinearProblem`` of the residual F(w) = 0
+    w : its unknown (Function); w_old : the previous pseudo-time state
+    F_form : compiled form of F (steady residual norms)
+    bcs : Dirichlet conditions of the problem
+    inv_dtau : ``fem.Constant`` 1/dtau of the pseudo-time term in F
+    label : model name used in error messages
+    """
+
+    def __init__(self, problem, *, w, w_old, F_form, bcs, inv_dtau, label: str):
+        self.problem, self.snes = problem, problem.solver
+        self.w, self.w_old, self.F_form, self.bcs = w, w_old, F_form, bcs
+        self.inv_dtau, self.label = inv_dtau, label
+        self.history: list = []
+
+    def reset(self) -> None:
+        """Start a new residual history (one per solve)."""
+        self.history = []
+
+    def step(self, label: str):
+        """One Newton solve from the current state: (converged, residual norms)."""
+        self.snes.setConvergenceHistory(reset=True)
+        self.problem.solve()
+        reason = self.snes.getConvergedReason()
+        hist = [float(h) for h in self.snes.getConvergenceHistory()[0]]
+        self.history.append((label, hist))
+        return reason > 0, hist
+
+    def steady_residual(self) -> float:
+        """Norm of F with the pseudo-time term switched off."""
+        saved = float(self.inv_dtau.value)
+        self.inv_dtau.value = 0.0
+        b = fem.petsc.assemble_vector(self.F_form)
+        b.ghostUpdate(addv=PETSc.InsertMode.ADD, mode=PETSc.ScatterMode.REVERSE)
+        fem.petsc.set_bc(b, self.bcs, self.w.x.petsc_vec, -1.0)
+        self.inv_dtau.value = saved
+        return b.norm()
+
+    def pseudo_time(self, inv_dtau0: float, max_steps: int, verbose: bool) -> None:
+        """Pseudo-time steps in the fluidity with switched evolution relaxation."""
+        inv_dtau, first, last = inv_dtau0, None, None
+        for step in range(max_steps):
+            self.w_old.x.array[:] = self.w.x.array
+            self.inv_dtau.value = inv_dtau
+            ok, hist = self.step(f"pseudo-time {step}: 1/dtau = {inv_dtau:.2e}")
+            if not ok:
+                self.w.x.array[:] = self.w_old.x.array
+                inv_dtau *= 10.0
+                continue
+            res = self.steady_residual()
+            if verbose:
+                print(f"  pseudo-time {step}: 1/dtau = {inv_dtau:.2e}, {len(hist) - 1} Newton its, "
+                      f"steady residual {res:.3e}")
+            first = res if first is None else first
+            if last is not None:
+                inv_dtau *= min(max(res / last, 0.05), 2.0)
+            last = res
+            # steady: the time step no longer matters, or nothing changes any more
+            if inv_dtau < 1e-6 or res < 1e-8 * first or len(hist) == 1:
+                break
+        self.inv_dtau.value = 0.0
+
+    def globalise(self, what: str, inv_dtau0: float, max_steps: int, verbose: bool):
+        """Rounds of pseudo-time, each ended by a steady Newton solve, from the
+        current state; raises SolverError with the residual history."""
+        for attempt in range(3):
+            self.pseudo_time(inv_dtau0, max_steps, verbose)
+            ok, hist = self.step(f"steady Newton after pseudo-time round {attempt}")
+            if verbose:
+                print(f"  steady Newton: {len(hist) - 1} its, |F| {hist[0]:.3e} -> {hist[-1]:.3e}")
+            if ok:
+                return self.checked(hist)
+            inv_dtau0 = max(inv_dtau0 / 10, 1.0)
+        raise SolverError(f"{what} ({self.label}) did not converge after 3 rounds "
+                          f"of pseudo-time continuation (SNES reason {self.snes.getConvergedReason()})",
+                          hist)
+
+    def checked(self, hist):
+        """The solution, after checking on every rank that it is finite."""
+        finite = self.w.function_space.mesh.comm.allreduce(bool(np.all(np.isfinite(self.w.x.array))),
+                                                           op=MPI.LAND)
+        if not finite:
+            raise SolverError(f"coupled solve ({self.label}): non-finite solution", hist)
+        return self.w

@@ -1,0 +1,49 @@
+"""Elementary operations that work on numpy arrays and on UFL expressions.
+
+A law written with these functions is one definition used by the FE forms
+(UFL), by the fits and by the coarse-graining (numpy).
+"""
+from __future__ import annotations
+
+import numpy as np
+
+try:  # UFL is pure Python; it is only needed when forms are built
+    import ufl
+    UFL_EXPR = ufl.core.expr.Expr
+except ImportError:  # pragma: no cover
+    ufl = None
+    UFL_EXPR = ()
+
+
+def is_ufl(*xs) -> bool:
+    """True if any argument is a UFL expression (a form is being built)."""
+    return any(isinstance(x, UFL_EXPR) for x in xs)
+
+
+def pos(x):
+    """Positive part max(x, 0)."""
+    return ufl.max_value(x, 0.0) if is_ufl(x) else np.maximum(x, 0.0)
+
+
+def maximum(x, y):
+    """Pointwise max(x, y)."""
+    return ufl.max_value(x, y) if is_ufl(x, y) else np.maximum(x, y)
+
+
+def sqrt(x):
+    return ufl.sqrt(x) if is_ufl(x) else np.sqrt(x)
+
+
+def exp(x):
+    return ufl.exp(x) if is_ufl(x) else np.exp(x)
+
+
+def log(x):
+    return ufl.ln(x) if is_ufl(x) else np.log(x)
+
+
+def where_less(x, threshold, below, above):
+    """``below`` where x < threshold, else ``above`` (ufl.conditional / np.where)."""
+    if is_ufl(x, below, above):
+        return ufl.conditional(ufl.lt(x, threshold), below, above)
+    return np.where(x < threshold, below, above)
