@@ -93,10 +93,10 @@ def _rheo(tree: Path, args: list[str], cwd: Path) -> None:
                    stdout=subprocess.DEVNULL)
 
 
-def snapshot(rev: str, where: Path) -> Path:
+def snapshot(rev: str, where: Path, repo: Path = ROOT) -> Path:
     """The tree of a git revision, extracted (read-only use of the repository)."""
     where.mkdir(parents=True, exist_ok=True)
-    archive = subprocess.run(["git", "-C", str(ROOT), "archive", rev], check=True, capture_output=True).stdout
+    archive = subprocess.run(["git", "-C", str(repo), "archive", rev], check=True, capture_output=True).stdout
     subprocess.run(["tar", "-x", "-C", str(where)], input=archive, check=True)
     return where
 
@@ -143,13 +143,14 @@ def main(argv=None) -> int:
     ap.add_argument("--bootstrap", type=int, default=50, help="bootstrap replicates of rheo validate")
     ap.add_argument("--work", default=None, help="scratch directory (default: a temporary one)")
     ap.add_argument("--summary", default=None, help="write the summary (Markdown) here")
+    ap.add_argument("--repo", default=str(ROOT), help="git repository holding --base (default: this tree)")
     args = ap.parse_args(argv)
     work = Path(args.work or tempfile.mkdtemp(prefix="check_unchanged_"))
     base = None
     if args.base:
-        rev = subprocess.run(["git", "-C", str(ROOT), "rev-parse", "--short", args.base], check=True,
+        rev = subprocess.run(["git", "-C", args.repo, "rev-parse", "--short", args.base], check=True,
                              capture_output=True, text=True).stdout.strip()
-        base = snapshot(rev, work / f"base_{rev}")
+        base = snapshot(rev, work / f"base_{rev}", Path(args.repo))
     lines = ["# check_unchanged", "", f"tree: {ROOT.name}, base: {args.base or '-'}"
              + (f" ({rev})" if args.base else ""), ""]
     bad = 0
