@@ -33,10 +33,13 @@ ROOT = Path(__file__).resolve().parents[1]
 PYTHON = sys.executable
 NUMBER = re.compile(r"[-+]?(?:\d+\.\d*|\.\d+|\d+)(?:[eE][-+]?\d+)?")
 SKIP = re.compile(r"command|versions|commit|^#|<!--|wall time|seconds", re.IGNORECASE)
-REFERENCE = ROOT / "validation" / "dem_reference" / "reference"
-VALIDATE_RUNS = {  # name -> inputs, as in validation/make_reports.sh
-    "reference": [REFERENCE / f"reference_U{u}" for u in ("017", "054", "170")],
-    "second_U100": [REFERENCE / "second_U100"],
+REFERENCE = "validation/dem_reference/reference"
+VALIDATE_RUNS = {  # name -> arguments (relative to the tree), as in validation/make_reports.sh
+    "reference": [*(f"{REFERENCE}/reference_U{u}" for u in ("017", "054", "170")),
+                  "--predict", "validation/dem_reference/transfer/transfer_U080",
+                  "--previous", "validation/reports/reference/params_before_issue10.csv"],
+    "second_U100": [f"{REFERENCE}/second_U100",
+                    "--previous", "validation/reports/second_U100/params_before_issue10.csv"],
 }
 
 
@@ -113,10 +116,10 @@ def run_examples(tree: Path, work: Path) -> str:
 
 def run_validation(tree: Path, work: Path, bootstrap: int) -> dict[str, Path]:
     out = {}
-    for name, inputs in VALIDATE_RUNS.items():
+    for name, args in VALIDATE_RUNS.items():
         dest = work / "validate" / name
         shutil.rmtree(dest, ignore_errors=True)
-        _rheo(tree, ["validate", *map(str, inputs), "--out", str(dest), "--bootstrap", str(bootstrap)], cwd=work)
+        _rheo(tree, ["validate", *args, "--out", str(dest), "--bootstrap", str(bootstrap)], cwd=tree)
         out[name] = dest
     return out
 

@@ -108,7 +108,7 @@ def extrapolate_w(data, coords, d, factors=(1.0, 0.75, 0.5, 0.25), fields=None, 
         quadrature) and ``<name>_w_bias`` per field; ``meta["extrapolation"]``
         has the widths and the method.
     """
-    from rheo.profile import Profile
+    from rheo.core.profile import Profile
 
     from .average import coarse_grain
     if coords.dim != 1:
@@ -310,7 +310,7 @@ def with_bias_free(prof, data, coords, d, *, rho_s, **kw):
     with the same definitions as :func:`dem.cg.fields.derive`.  The errors
     of the derived columns are propagated to first order.
     """
-    from rheo.profile import Profile
+    from rheo.core.profile import Profile
     names = [n for n in ("phi", "v", "omega", "T", "p") + tuple(
         f"sigma_{a}" for a in ("rr", "tt", "zz", "rt", "rz", "tz")) if n in prof.fields]
     ex = extrapolate_w(data, coords, d, fields=names, **kw)
