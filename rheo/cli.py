@@ -25,6 +25,7 @@ def solve_scene(sc, out: Path, dim: int | None = None, U=None, mu_i=None, quiet=
 
 
 def cmd_solve(args) -> int:
+    """``rheo solve``: the scene (optionally with another model), every loading case, files under --out."""
     sc = scenes.load(args.scene)
     if args.model:
         sc, filled = switch_model(sc, args.model)
@@ -101,6 +102,7 @@ def cmd_compare(args) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of ``rheo`` and its sub-commands."""
     ap = argparse.ArgumentParser(prog="rheo", description=__doc__.splitlines()[0])
     sub = ap.add_subparsers(dest="command", required=True)
 
@@ -164,6 +166,7 @@ def _delegate(name):
 
 
 def main(argv=None) -> int:
+    """Entry point of ``rheo``: exit status 0, or 2 with the error on stderr."""
     from .core.provenance import set_command
     argv = sys.argv[1:] if argv is None else list(argv)
     set_command(["rheo", *argv])

@@ -20,7 +20,7 @@ PACKAGES = ("rheo", "meshes", "dem", "validation", "verification")
 
 #: white-box reads of the dem.cg summation engines (switching the compiled path
 #: off, comparing the numpy and numba sums): the one accepted exception, by module
-ENGINE_READERS = {"tests.test_cg_engine", "tests.test_cg_contacts", "benchmarks.bench_cg",
+ENGINE_READERS = {"tests.test_cg_engine", "tests.test_cg_contacts", "tests.test_cg_lucy", "benchmarks.bench_cg",
                   "validation.dem_reference.stress_check"}
 
 #: room of rheo -> the rheo rooms (and other project packages) it may import

@@ -1,6 +1,6 @@
 """Coarse-graining of DEM grains and contacts into continuum profiles.
 
-MercuryCG-style layout: :mod:`~dem.cg.kernels` (the Gaussian kernel),
+MercuryCG-style layout: :mod:`~dem.cg.kernels` (Gaussian and Lucy kernels),
 :mod:`~dem.cg.coords` (radial, slab, r-z, x-y-z systems with mirror walls),
 :mod:`~dem.cg.fields` (which sums make which field), :mod:`~dem.cg.average`
 (time averaging, batch-means errors), :mod:`~dem.cg.methods` (the seed's
@@ -13,15 +13,14 @@ Quick use::
     prof = coarse_grain(snapshots, Radial.between(r_in, r_out, 40), w=d)
     prof.to_csv("profile.csv")
 """
-from .average import coarse_grain, time_average
+from .average import coarse_grain, time_average, w_scan
 from .coords import RZ, XYZ, Radial, Slab
 from .data import CGInputError, Contacts, Snapshot, snapshot
-from .diagnostics import w_scan
 from .extrapolate import extrapolate_w, with_bias_free
 from .fields import Moments, derive, moments
-from .kernels import Gaussian, gaussian_mass, seed_normalisation
+from .kernels import KERNELS, Gaussian, Kernel, Lucy, gaussian_mass, seed_normalisation
 
 __all__ = ["coarse_grain", "time_average", "Radial", "Slab", "RZ", "XYZ", "Snapshot", "Contacts",
            "snapshot", "CGInputError", "Moments", "moments", "derive", "w_scan", "extrapolate_w",
-           "with_bias_free", "Gaussian",
+           "with_bias_free", "Kernel", "KERNELS", "Gaussian", "Lucy",
            "gaussian_mass", "seed_normalisation"]

@@ -29,9 +29,7 @@ from __future__ import annotations
 import os
 
 import numpy as np
-from scipy.special import erf
 
-from .kernels import SQRT2, SQRT2PI
 
 _TILE = 1 << 15          # target number of (probe, node) pairs per block
 #: worker threads for the numpy engine's block loop (numpy releases the GIL in
@@ -105,14 +103,14 @@ def _jit_sums(kernel, probes, q, Q, prims):
     """The compiled engine (:mod:`dem.cg._jit1d`); None if it declines
     (non-finite positions, or a moment table too large for the spread of the
     nodes and probes)."""
-    if not (np.isfinite(q).all() and np.isfinite(probes).all()):
+    args = kernel.jit_args()
+    if args is None or not (np.isfinite(q).all() and np.isfinite(probes).all()):
         return None
     from . import _jit1d
     codes = np.array([_jit1d.CODES[p] for p in prims], np.int64)
     trans = not Q.flags.c_contiguous and Q.T.flags.c_contiguous    # (m, n) rows: no copy
     Qc = Q.T if trans else np.ascontiguousarray(Q)
-    out = _jit1d.sums(np.ascontiguousarray(probes), np.ascontiguousarray(q), Qc, trans, codes,
-                      float(kernel.w), float(kernel.c), float(kernel.V), float(kernel._erfc_u))
+    out = _jit1d.sums(np.ascontiguousarray(probes), np.ascontiguousarray(q), Qc, trans, codes, *args)
     if out is None:
         return None
     return {p: out[i] for i, p in enumerate(prims)}
@@ -127,7 +125,6 @@ def _numpy_sums(kernel, probes, q, Q, prims, presorted=False):
         q, Q = q[order], Q[order]
     porder = np.argsort(probes, kind="stable")
     ps = probes[porder]
-    need_exp = any(p in prims for p in ("W", "dW", "d2W"))
     need_erf = "G" in prims or "H" in prims
     n = q.size
     block = max(32, _TILE // max(P, 1))
@@ -139,8 +136,7 @@ def _numpy_sums(kernel, probes, q, Q, prims, presorted=False):
         tG = np.zeros((P + 1, m)) if need_erf else None
         tH = np.zeros((P + 1, m)) if "H" in prims else None
         for i0 in chunk:
-            _block(i0, min(n, i0 + block), q, Q, ps, P, prims, kernel, acc, tG, tH,
-                   need_exp, need_erf)
+            _block(i0, min(n, i0 + block), q, Q, ps, P, prims, kernel, acc, tG, tH, need_erf)
         return acc, tG, tH
 
     if nthreads == 1:
@@ -170,11 +166,10 @@ def _numpy_sums(kernel, probes, q, Q, prims, presorted=False):
     return out
 
 
-def _block(i0, i1, q, Q, ps, P, prims, kernel, out, tail_G, tail_H, need_exp, need_erf):
-    """Add the contribution of the sorted nodes i0:i1 to the probe sums."""
-    c, w, V = kernel.c, kernel.w, kernel.V
-    k2 = kernel._inv2w2
-    Z = kernel._erfc_u
+def _block(i0, i1, q, Q, ps, P, prims, kernel, out, tail_G, tail_H, need_erf):
+    """Add the contribution of the sorted nodes i0:i1 to the probe sums
+    (the kernel's :meth:`~dem.cg.kernels.Kernel.primitives` on the tile)."""
+    c = kernel.c
     qb = q[i0:i1]
     Qb = Q[i0:i1]
     j0 = int(np.searchsorted(ps, qb[0] - c, "left"))
@@ -187,24 +182,5 @@ def _block(i0, i1, q, Q, ps, P, prims, kernel, out, tail_G, tail_H, need_exp, ne
     if j1 <= j0:
         return
     x = ps[j0:j1, None] - qb[None, :]
-    if need_exp:
-        e = np.exp(-k2 * x * x)
-        e *= np.abs(x) < c
-        e *= 1.0 / V
-        if "W" in prims:
-            out["W"][j0:j1] += e @ Qb
-        if "dW" in prims:
-            out["dW"][j0:j1] -= ((x * e) @ Qb) / (w * w)
-        if "d2W" in prims:
-            out["d2W"][j0:j1] += (((x * x) / w ** 4 - 1.0 / w ** 2) * e) @ Qb
-    if need_erf:
-        xc = np.clip(x, -c, c)
-        er = erf(xc * (1.0 / (SQRT2 * w)))
-        if "G" in prims:
-            out["G"][j0:j1] += (0.5 + (0.5 / Z) * er) @ Qb
-        if "H" in prims:
-            phi_lo = 0.5 - 0.5 * Z
-            h_c = -c * phi_lo + w * np.exp(-0.5 * (c / w) ** 2) / SQRT2PI
-            prim = xc * (0.5 + 0.5 * er) + w * np.exp(-0.5 * (xc / w) ** 2) / SQRT2PI
-            H = (prim - h_c - phi_lo * (xc + c)) / Z + np.maximum(x - c, 0.0)
-            out["H"][j0:j1] += H @ Qb
+    for name, tile in kernel.primitives(x, prims).items():
+        out[name][j0:j1] += tile @ Qb

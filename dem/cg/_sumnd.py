@@ -87,10 +87,7 @@ def point_sums(kernel, probes, nodes, Q, walls, domain, kinds=("val",), cells=No
 
 def kernel_cdf_1d(kernel, x):
     """CDF of the 1D factor of a cube-cutoff kernel (its per-axis normalisation)."""
-    from scipy.special import erf
-    from .kernels import SQRT2
-    xc = np.clip(x, -kernel.c, kernel.c)
-    return 0.5 + 0.5 * erf(xc / (SQRT2 * kernel.w)) / kernel._erfc_u
+    return kernel.cdf(x)
 
 
 def segment_sums(kernel, probes, qa, qb, Q, walls, domain):

@@ -19,7 +19,7 @@ import numpy as np
 from . import diagnostics
 from .data import CGInputError, Snapshot, snapshot
 from .fields import Moments, derive, moments
-from .kernels import Gaussian
+from . import kernels
 
 
 def batch_se(batches, coords, per=None, **derive_kw):
@@ -50,7 +50,7 @@ def _as_snapshots(data):
     return [snapshot(s) for s in data]
 
 
-def coarse_grain(data, coords, w, *, cutoff=3.0, shape="sphere", normalisation="exact",
+def coarse_grain(data, coords, w, *, kernel="gaussian", cutoff=3.0, shape="sphere", normalisation="exact",
                  d=None, rho_s=None, fluctuation="particle", contact_method="line", n_sub=1,
                  n_batches=10, include=None, diagnose=True, meta=None, batches_out=None):
     """Coarse-grain one snapshot or a time series into a :class:`rheo.core.profile.Profile`.
@@ -64,10 +64,13 @@ def coarse_grain(data, coords, w, *, cutoff=3.0, shape="sphere", normalisation="
         Coordinate system and grid.
     w : float
         Kernel width (m); the seed uses one grain diameter.
+    kernel : str or Kernel class
+        A name of :data:`dem.cg.kernels.KERNELS` ("gaussian", the default and
+        the seed's, or "lucy").
     cutoff : float
         Cutoff in units of ``w`` (default 3).
     shape, normalisation : str
-        Kernel cutoff region and normalisation (see :class:`dem.cg.kernels.Gaussian`).
+        Kernel cutoff region and normalisation (see :mod:`dem.cg.kernels`).
     d, rho_s : float, optional
         Grain diameter (m) and density (kg/m^3) for ``I`` and ``F``; default
         from the grains counted.
@@ -93,7 +96,7 @@ def coarse_grain(data, coords, w, *, cutoff=3.0, shape="sphere", normalisation="
     """
     from rheo.core.profile import Profile
     snaps = [data] if isinstance(data, (Snapshot, dict)) else data
-    kernel = Gaussian(w, cutoff, dim=coords.dim, shape=shape, normalisation=normalisation)
+    kernel = kernels.make(kernel, w, cutoff, dim=coords.dim, shape=shape, normalisation=normalisation)
     moms = []
     for n_done, raw in enumerate(snaps):
         snap = snapshot(raw)
@@ -129,7 +132,8 @@ def coarse_grain(data, coords, w, *, cutoff=3.0, shape="sphere", normalisation="
         out[f"{name}_se"] = se[name] if se is not None else np.full(arr.shape, np.nan)
         units[f"{name}_se"] = units[name]
     info = {
-        "method": "coarse-graining (Weinhart Gaussian kernel)",
+        "method": ("coarse-graining (Weinhart Gaussian kernel)" if kernel.name == "gaussian"
+                   else f"coarse-graining ({kernel.name} kernel)"),
         "coords": type(coords).__name__, "mode": coords.mode, "w": w, "cutoff_c": kernel.c,
         "kernel": repr(kernel), "walls": _walls_meta(coords.walls),
         "fluctuation": fluctuation, "contact_method": contact_method, "n_sub": n_sub,
@@ -170,3 +174,43 @@ def _walls_meta(walls):
 def time_average(snapshots, coords, w, **kw):
     """Alias of :func:`coarse_grain` for a sequence of snapshots."""
     return coarse_grain(list(snapshots), coords, w, **kw)
+
+
+def w_scan(data, coords, d, factors=(0.5, 1.0, 1.5), fields=("phi", "v", "omega", "gammadot", "p",
+                                                              "tau", "mu", "T", "I"), **kw):
+    """Coarse-grain the same data at ``w = factor * d``.
+
+    Parameters
+    ----------
+    data : snapshots (list), as for :func:`dem.cg.average.coarse_grain`
+    coords : coordinate system
+    d : float
+        Grain diameter (m).
+    factors : widths in units of ``d``.
+    fields : fields to compare.
+    **kw : passed to :func:`dem.cg.average.coarse_grain`.
+
+    Returns
+    -------
+    profiles : dict factor -> Profile
+    table : dict field -> max relative change from the ``w = d`` profile over
+        the bulk bins (farther than the largest cutoff from the walls).
+    """
+    data = list(data)
+    profiles = {f: coarse_grain(data, coords, f * d, diagnose=False, **kw) for f in factors}
+    ref = profiles[1.0] if 1.0 in profiles else profiles[factors[len(factors) // 2]]
+    kmax = kernels.make(kw.get("kernel", "gaussian"), max(factors) * d, kw.get("cutoff", 3.0))
+    bulk = diagnostics.bulk_bins(coords, kmax).reshape(coords.shape) if coords.dim == 1 else None
+    table = {}
+    for name in fields:
+        if name not in ref.fields:
+            continue
+        base = ref[name] if bulk is None else ref[name][bulk]
+        scale = np.nanmax(np.abs(base))
+        worst = 0.0
+        for f, prof in profiles.items():
+            other = prof[name] if bulk is None else prof[name][bulk]
+            with np.errstate(invalid="ignore"):
+                worst = max(worst, float(np.nanmax(np.abs(other - base)) / scale) if scale > 0 else 0.0)
+        table[name] = worst
+    return profiles, table

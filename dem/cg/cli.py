@@ -255,7 +255,7 @@ def _check_numbers(args) -> None:
 
 
 def _run(args) -> int:
-    from . import average, coords as C, diagnostics, rundir
+    from . import average, coords as C, rundir
     _check_numbers(args)
     from rheo.provenance import check_out_dir
     check_out_dir(args.out)
@@ -358,7 +358,7 @@ def _run(args) -> int:
     for k, v in diag.items():
         print(f"  {k}: {v:.6g}" if isinstance(v, float) else f"  {k}: {v}")
     if args.grid == "radial" and not args.no_w_scan:
-        _, table = diagnostics.w_scan(snaps, co, d, **kw)
+        _, table = average.w_scan(snaps, co, d, **kw)
         from rheo.core.provenance import header_lines
         lines = header_lines({"what": "w-scan: largest relative change of each field in the bulk "
                                       "between w = 0.5, 1, 1.5 d and w = d", "units": "1"}) + [

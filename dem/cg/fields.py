@@ -31,6 +31,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from rheo import laws as law
+
 from .data import Snapshot
 
 _SYM = ((0, 0), (1, 1), (2, 2), (0, 1), (0, 2), (1, 2))
@@ -500,11 +502,10 @@ def derive(mom: Moments, coords, *, d=None, rho_s=None):
         mu = tau / p
         agd = np.abs(gd)
         F["mu"], U["mu"] = mu, "1"
-        F["I"], U["I"] = agd * d / np.sqrt(p / rho_s), "1"
+        F["I"], U["I"] = law.inertial_number(agd, d, p, rho_s), "1"
         F["g"], U["g"] = agd / mu, "1/s"
         F["F"], U["F"] = F["g"] * d / np.sqrt(F["T"]), "1"
-        from rheo.laws import zhang_kamrin_F
-        F["F_zk"], U["F_zk"] = zhang_kamrin_F(F["phi"]), "1"
+        F["F_zk"], U["F_zk"] = law.zhang_kamrin_F(F["phi"]), "1"
     shape = coords.shape
     return {k: np.asarray(a, float).reshape(shape) for k, a in F.items()}, U
 
@@ -526,10 +527,4 @@ def _p_tau(sym):
     return p, tau
 
 
-def inertial_number(gammadot, p, d, rho_s):
-    """``I = |gammadot| d / sqrt(p / rho_s)`` (-); SI inputs."""
-    return np.abs(gammadot) * d / np.sqrt(np.asarray(p) / rho_s)
-
-
-__all__ = ["Moments", "moments", "derive", "contact_line_sums", "contact_point_sums",
-           "inertial_number"]
+__all__ = ["Moments", "moments", "derive", "contact_line_sums", "contact_point_sums"]

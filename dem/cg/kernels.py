@@ -1,5 +1,6 @@
 r"""Coarse-graining kernels: the Weinhart truncated Gaussian, normalised for
-the cutoff actually used.
+the cutoff actually used, and Lucy's quartic kernel; :class:`Kernel` states
+what the summation engines use, :data:`KERNELS` names them.
 
 The kernel of width ``w`` (m) and cutoff ``c`` (m, default ``3 w``) is
 
@@ -73,7 +74,74 @@ def seed_normalisation(w: float, c: float) -> float:
     return (2.0 * math.pi) ** 1.5 * w ** 3 * math.erf(c / (SQRT2 * w)) ** 3
 
 
-class Gaussian:
+class Kernel:
+    """What the summation engines and fields need from a coarse-graining kernel.
+
+    A kernel has a width ``w`` (m), a cutoff ``c`` (m), a dimension ``dim``,
+    a cutoff ``shape`` ("sphere" or "cube") and its normalisation ``V``, and
+    provides
+
+    * 1D: ``value_1d``, ``deriv_1d``, ``deriv2_1d``, ``cdf`` (G), ``cdf2`` (H) and
+      :meth:`primitives` (those five on a tile of offsets, for the engines);
+    * D-dim: ``value``, ``gradient``, ``inside`` and ``segment`` (the line
+      integral along a contact branch);
+    * :meth:`jit_args`: the parameters of a compiled engine for this kernel,
+      or None (the engines then use numpy).
+
+    A new kernel is a subclass in this file registered in :data:`KERNELS`.
+    """
+
+    name = "kernel"
+    #: primitives an engine may ask for
+    PRIMITIVES = ("W", "dW", "d2W", "G", "H")
+
+    def primitives(self, x, prims) -> dict:
+        """The 1D primitives ``prims`` (names in :data:`PRIMITIVES`) at offsets x (probe - node)."""
+        funcs = {"W": self.value_1d, "dW": self.deriv_1d, "d2W": self.deriv2_1d, "G": self.cdf,
+                 "H": self.cdf2}
+        return {p: funcs[p](x) for p in prims}
+
+    def jit_args(self):
+        """Arguments of the compiled engine (:mod:`dem.cg._jit1d`), or None."""
+        return None
+
+    def gradient(self, dx):
+        """``dW/d(dx)`` (1/m^(dim+1)), shape ``(..., dim)``, from :meth:`radial_derivative`."""
+        dx = np.asarray(dx, float)
+        r = np.sqrt(np.einsum("...i,...i->...", dx, dx))
+        with np.errstate(invalid="ignore", divide="ignore"):
+            unit = np.where(r[..., None] > 0, dx / np.where(r > 0, r, 1.0)[..., None], 0.0)
+        return self.radial_derivative(r)[..., None] * unit
+
+    def segment(self, d, e, n: int = 16):
+        r"""Line integral :math:`\int_0^1 W(\mathbf d - s\,\mathbf e)\,ds` (1/m^dim): the
+        segment clipped to the (spherical) support and split at the point closest
+        to the probe, ``n``-point Gauss-Legendre quadrature on each part
+        (subclasses may give a closed form)."""
+        d = np.asarray(d, float)
+        e = np.asarray(e, float)
+        d, e = np.broadcast_arrays(d, e)
+        ee = np.einsum("...i,...i->...", e, e)
+        de = np.einsum("...i,...i->...", d, e)
+        dd = np.einsum("...i,...i->...", d, d)
+        safe = np.where(ee > 0, ee, 1.0)
+        s0 = de / safe
+        h2 = np.maximum(dd - de * s0, 0.0)
+        half = np.sqrt(np.maximum(self.c * self.c - h2, 0.0) / safe)
+        lo = np.where(ee > 0, np.maximum(0.0, s0 - half), 0.0)
+        hi = np.where(ee > 0, np.minimum(1.0, s0 + half), 1.0)
+        hi = np.maximum(hi, lo)
+        mid = np.clip(s0, lo, hi)            # the closest point: a kink of radial kernels
+        t, wts = np.polynomial.legendre.leggauss(n)
+        total = 0.0
+        for a, b in ((lo, mid), (mid, hi)):
+            for tk, wk in zip(0.5 * (t + 1.0), 0.5 * wts):
+                sk = (a + tk * (b - a))[..., None]
+                total = total + wk * (b - a) * self.value(d - sk * e)
+        return total
+
+
+class Gaussian(Kernel):
     """Truncated Gaussian kernel normalised over its cutoff region.
 
     Parameters
@@ -114,6 +182,8 @@ class Gaussian:
         # 1D truncated-Gaussian CDF constants
         self._erfc_u = math.erf(self.c / (SQRT2 * self.w))
 
+    name = "gaussian"
+
     def __repr__(self):
         return (f"Gaussian(w={self.w:g}, c={self.c:g}, dim={self.dim}, shape={self.shape!r}, "
                 f"normalisation={self.normalisation!r})")
@@ -144,6 +214,38 @@ class Gaussian:
         x = np.asarray(x, float)
         xc = np.clip(x, -self.c, self.c)
         return _cdf2_inside(xc, self.w, self.c, self._erfc_u) + np.maximum(x - self.c, 0.0)
+
+    def primitives(self, x, prims) -> dict:
+        """The 1D primitives at a tile of offsets x (probe - node), sharing the
+        exponential and erf evaluations (the numpy engine's inner loop)."""
+        c, w, V = self.c, self.w, self.V
+        out = {}
+        if any(p in prims for p in ("W", "dW", "d2W")):
+            e = np.exp(-self._inv2w2 * x * x)
+            e *= np.abs(x) < c
+            e *= 1.0 / V
+            if "W" in prims:
+                out["W"] = e
+            if "dW" in prims:
+                out["dW"] = -(x * e) / (w * w)
+            if "d2W" in prims:
+                out["d2W"] = ((x * x) / w ** 4 - 1.0 / w ** 2) * e
+        if "G" in prims or "H" in prims:
+            Z = self._erfc_u
+            xc = np.clip(x, -c, c)
+            er = erf(xc * (1.0 / (SQRT2 * w)))
+            if "G" in prims:
+                out["G"] = 0.5 + (0.5 / Z) * er
+            if "H" in prims:
+                phi_lo = 0.5 - 0.5 * Z
+                h_c = -c * phi_lo + w * np.exp(-0.5 * (c / w) ** 2) / SQRT2PI
+                prim = xc * (0.5 + 0.5 * er) + w * np.exp(-0.5 * (xc / w) ** 2) / SQRT2PI
+                out["H"] = (prim - h_c - phi_lo * (xc + c)) / Z + np.maximum(x - c, 0.0)
+        return out
+
+    def jit_args(self):
+        """(w, c, V, erf(c / sqrt2 w)) for the compiled Gaussian engine."""
+        return float(self.w), float(self.c), float(self.V), float(self._erfc_u)
 
     # -------------------------------------------------------------- D-dim
     def value(self, dx):
@@ -230,6 +332,137 @@ class Gaussian:
             return one ** self.dim / self.V
         surface = {2: lambda r: 2 * math.pi * r, 3: lambda r: 4 * math.pi * r * r}[self.dim]
         return quad(lambda r: surface(r) * g(r), 0.0, self.c, epsabs=0, epsrel=1e-13)[0] / self.V
+
+
+class Lucy(Kernel):
+    r"""Lucy's quartic kernel: :math:`W = \frac{1}{V}(1 + 3a)(1 - a)^3` for
+    :math:`a = |\mathbf x|/c < 1`, 0 outside; smooth (C2 at the cutoff) and
+    polynomial, so every primitive is closed-form.
+
+    Parameters
+    ----------
+    w : float
+        Width scale (m); the support radius is ``c = cutoff * w``.
+    cutoff : float, optional
+        Support radius in units of ``w`` (default 3, as the Gaussian's cutoff:
+        the same reach, a narrower kernel; standard deviation ``c/sqrt(14)``
+        in 1D against ``w`` for the Gaussian).
+    dim : {1, 2, 3}
+    shape : {"sphere"}
+        Only the spherical support (the kernel is radial).
+    normalisation : {"exact"}
+
+    Normalisation: :math:`V_1 = 4c/5`, :math:`V_2 = \pi c^2/5`,
+    :math:`V_3 = 16\pi c^3/105` (the integral of the polynomial over the support).
+    """
+
+    name = "lucy"
+    _V = {1: lambda c: 0.8 * c, 2: lambda c: math.pi * c * c / 5.0,
+          3: lambda c: 16.0 * math.pi * c ** 3 / 105.0}
+
+    def __init__(self, w: float, cutoff: float = 3.0, dim: int = 1, shape: str = "sphere",
+                 normalisation: str = "exact"):
+        if not w > 0:
+            raise ValueError(f"kernel width must be positive, got {w!r}")
+        if not cutoff > 0:
+            raise ValueError(f"cutoff must be positive, got {cutoff!r}")
+        if int(dim) not in self._V:
+            raise ValueError(f"dim must be 1, 2 or 3, not {dim!r}")
+        if int(dim) > 1 and shape != "sphere":
+            raise ValueError(f"shape = {shape!r}: the Lucy kernel has a spherical support only")
+        if normalisation != "exact":
+            raise ValueError(f"normalisation = {normalisation!r}: the Lucy kernel takes 'exact'")
+        self.w, self.c, self.dim = float(w), float(cutoff) * float(w), int(dim)
+        self.shape, self.normalisation = "sphere", "exact"
+        self.V = self._V[self.dim](self.c)
+
+    def __repr__(self):
+        return f"Lucy(w={self.w:g}, c={self.c:g}, dim={self.dim})"
+
+    # polynomial in a = |x|/c and its derivative and integrals
+    @staticmethod
+    def _f(a):
+        return 1.0 - a * a * (6.0 - a * (8.0 - 3.0 * a))
+
+    @staticmethod
+    def _df(a):
+        return -12.0 * a * (1.0 - a) ** 2
+
+    @staticmethod
+    def _d2f(a):
+        return -12.0 * (1.0 - a) * (1.0 - 3.0 * a)
+
+    @staticmethod
+    def _F(a):                                  # int_0^a f
+        return a * (1.0 - a * a * (2.0 - a * (2.0 - 0.6 * a)))
+
+    @staticmethod
+    def _K(a):                                  # int_0^a F
+        return a * a * (0.5 - a * a * (0.5 - a * (0.4 - 0.1 * a)))
+
+    def _a(self, x):
+        return np.minimum(np.abs(np.asarray(x, float)) / self.c, 1.0)
+
+    # ---------------------------------------------------------------- 1D
+    def value_1d(self, x):
+        """1D kernel ``W(x)`` (1/m)."""
+        return self._f(self._a(x)) / self.V
+
+    def deriv_1d(self, x):
+        """``dW/dx`` (1/m^2)."""
+        return np.sign(x) * self._df(self._a(x)) / (self.c * self.V)
+
+    def deriv2_1d(self, x):
+        """``d^2W/dx^2`` (1/m^3), zero outside the support."""
+        a = self._a(x)
+        return np.where(a < 1.0, self._d2f(a), 0.0) / (self.c * self.c * self.V)
+
+    def cdf(self, x):
+        """``G(x) = int_{-inf}^x W`` (-): 0 below ``-c``, 1 above ``c``."""
+        return 0.5 + np.sign(x) * self._F(self._a(x)) * (self.c / self.V)
+
+    def cdf2(self, x):
+        """``H(x) = int_{-inf}^x G`` (m): 0 below ``-c``, ``x`` above ``c``."""
+        x = np.asarray(x, float)
+        xc = np.clip(x, -self.c, self.c)
+        inside = 0.5 * (xc + self.c) + self.c * self.c / self.V * (self._K(self._a(xc)) - self._K(1.0))
+        return inside + np.maximum(x - self.c, 0.0)
+
+    # -------------------------------------------------------------- D-dim
+    def value(self, dx):
+        """Kernel ``W(dx)`` (1/m^dim) for offsets ``dx`` of shape ``(..., dim)``."""
+        dx = np.asarray(dx, float)
+        return self._f(self._a(np.sqrt(np.einsum("...i,...i->...", dx, dx)))) / self.V
+
+    def radial_derivative(self, r):
+        """``dW/dr`` (1/m^(dim+1)) at distances r."""
+        return self._df(self._a(r)) / (self.c * self.V)
+
+    def inside(self, dx):
+        """Whether offsets ``dx`` (..., dim) lie inside the support."""
+        dx = np.asarray(dx, float)
+        return np.einsum("...i,...i->...", dx, dx) < self.c * self.c
+
+    def mass_numeric(self) -> float:
+        """Integral of the kernel over space by quadrature (-): 1."""
+        from scipy.integrate import quad
+        surface = {1: lambda r: 2.0, 2: lambda r: 2 * math.pi * r, 3: lambda r: 4 * math.pi * r * r}[self.dim]
+        return quad(lambda r: surface(r) * float(self._f(r / self.c)), 0.0, self.c,
+                    epsabs=0, epsrel=1e-13)[0] / self.V
+
+
+#: kernels by name (``coarse_grain(..., kernel=NAME)``, ``rheo cg``)
+KERNELS = {"gaussian": Gaussian, "lucy": Lucy}
+
+
+def make(kind, w: float, cutoff: float = 3.0, dim: int = 1, shape: str = "sphere",
+         normalisation: str = "exact") -> Kernel:
+    """A kernel from its name in :data:`KERNELS` (or a Kernel class), width w (m),
+    cutoff (in units of w), dimension, cutoff shape and normalisation."""
+    cls = KERNELS.get(kind) if isinstance(kind, str) else kind
+    if cls is None:
+        raise ValueError(f"kernel = {kind!r}: allowed {', '.join(KERNELS)}")
+    return cls(w, cutoff, dim=dim, shape=shape, normalisation=normalisation)
 
 
 def _cdf2_inside(x, w, c, erf_u):

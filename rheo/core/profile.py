@@ -86,6 +86,7 @@ class Profile:
 
     @property
     def r(self) -> np.ndarray:
+        """The radial coordinate (m)."""
         return self.coords["r"]
 
     # ------------------------------------------------------------------ I/O

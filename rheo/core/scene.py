@@ -38,6 +38,7 @@ class Geometry:
 
     @property
     def gap(self) -> float:
+        """r_out - r_in (m)."""
         return self.r_out - self.r_in
 
 
@@ -70,6 +71,7 @@ class Model:
         return self.params[key]
 
     def get(self, key, default=None):
+        """A parameter, or ``default`` when the model has none of that name."""
         return self.params.get(key, default)
 
 
@@ -81,11 +83,13 @@ class Boundary:
 
     @property
     def needs_rz(self) -> bool:
+        """Whether the walls need the r-z solver (a base other than frictionless or a free surface)."""
         return self.base != "frictionless" or self.top != "load"
 
 
 @dataclass(frozen=True)
 class Numerics:
+    """``[numerics]``: element degree, cells or mesh sizes, solver choice, regularisation, inertia."""
     degree: int = 2
     cells: int = 200
     h: float | None = None
@@ -98,6 +102,7 @@ class Numerics:
 
 @dataclass(frozen=True)
 class Scene:
+    """A validated scene: geometry, material, loading, model, boundary, numerics and the TOML source."""
     geometry: Geometry
     material: Material
     loading: Loading
@@ -127,6 +132,7 @@ class Scene:
         return replace(self, model=model)
 
     def with_loading(self, **kw) -> "Scene":
+        """The scene with some ``[loading]`` values replaced."""
         return replace(self, loading=replace(self.loading, **kw))
 
 

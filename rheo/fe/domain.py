@@ -27,6 +27,7 @@ INNER_WALL, OUTER_WALL = "inner_wall", "outer_wall"
 
 @dataclass
 class Domain:
+    """A mesh with its radius R, volume weight w, line factor and wall facets (see the module docstring)."""
     mesh: object
     R: object                     # radius, UFL expression
     w: object                     # volume weight, UFL expression
@@ -38,6 +39,7 @@ class Domain:
 
     @property
     def dim(self) -> int:
+        """Topological dimension of the mesh."""
         return self.mesh.topology.dim
 
     def place_nodes(self, radii) -> None:

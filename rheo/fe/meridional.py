@@ -44,9 +44,11 @@ class Meridional(Kinematics):
     names = ("v_r", "v_z", "v")
 
     def weight(self, x):
+        """Volume weight r of r dr dz."""
         return x[0]
 
     def strain(self, u, x):
+        """Strain-rate tensor of (u_r, u_z, u_theta) in cylindrical components."""
         r = x[0]
         ur, uz, ut = u[0], u[1], u[2]
         rz = 0.5 * (ur.dx(1) + uz.dx(0))
@@ -55,9 +57,11 @@ class Meridional(Kinematics):
         return ufl.as_matrix([[ur.dx(0), rz, rt], [rz, uz.dx(1), tz], [rt, tz, ur / r]])
 
     def div(self, u, x):
+        """Axisymmetric divergence (1/r) d(r u_r)/dr + d u_z/dz."""
         return u[0].dx(0) + u[0] / x[0] + u[1].dx(1)
 
     def convective(self, u, x):
+        """(u . grad) u in cylindrical components, with the centrifugal and Coriolis terms."""
         r = x[0]
         ur, uz, ut = u[0], u[1], u[2]
         return ufl.as_vector([ur * ur.dx(0) + uz * ur.dx(1) - ut**2 / r,

@@ -54,18 +54,23 @@ class Kinematics:
 
     @property
     def ncomp(self) -> int:
+        """Number of velocity components."""
         return len(self.names)
 
     def weight(self, x):
+        """Volume weight of the measure (1, or r in r-z)."""
         return 1.0
 
     def strain(self, u, x):
+        """Strain-rate tensor D(u) (1/s)."""
         raise NotImplementedError
 
     def div(self, u, x):
+        """Divergence of u."""
         raise NotImplementedError
 
     def convective(self, u, x):
+        """The convective acceleration (u . grad) u."""
         raise NotImplementedError
 
     def in_plane(self, v):

@@ -30,12 +30,15 @@ class Planar(Kinematics):
     names = ("v_x", "v_y")
 
     def strain(self, u, x):
+        """D = sym grad u."""
         return ufl.sym(ufl.grad(u))
 
     def div(self, u, x):
+        """div u."""
         return ufl.div(u)
 
     def convective(self, u, x):
+        """(grad u) u."""
         return ufl.grad(u) * u
 
 

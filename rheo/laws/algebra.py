@@ -31,14 +31,17 @@ def maximum(x, y):
 
 
 def sqrt(x):
+    """Square root."""
     return ufl.sqrt(x) if is_ufl(x) else np.sqrt(x)
 
 
 def exp(x):
+    """Exponential."""
     return ufl.exp(x) if is_ufl(x) else np.exp(x)
 
 
 def log(x):
+    """Natural logarithm."""
     return ufl.ln(x) if is_ufl(x) else np.log(x)
 
 

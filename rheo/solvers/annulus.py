@@ -43,6 +43,7 @@ class AnnulusSolver:
         self._sliver = h**2 / geo.r_in          # > sagitta h^2/(8 r) of a wall chord
 
     def speed(self, mu_i: float) -> float:
+        """Inner-wall speed (m/s) for a wall stress ratio mu_i."""
         self.fe.solve(mu_i)
         return self.fe.wall_speed()
 

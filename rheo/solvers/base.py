@@ -46,6 +46,7 @@ class Result:
 
     @property
     def meta(self) -> dict:
+        """The metadata of the solve (the radial profile's ``meta``)."""
         return self.profile.meta
 
     def write(self, where: str | Path, title: str = "") -> Path:

@@ -65,6 +65,7 @@ class PlanarSolver:
         self.problems = {}
 
     def problem(self, U: float) -> PlanarProblem:
+        """The compiled planar problem for wall speed U (one per U: the walls are Dirichlet data)."""
         sc = self.scene
         if U not in self.problems:
             params = dict(sc.model.params)

@@ -42,6 +42,7 @@ class RadialSolver:
 
     @property
     def model(self) -> str:
+        """The scene's model name."""
         return self.scene.model.name
 
     # ------------------------------------------------------------ stress
