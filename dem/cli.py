@@ -46,7 +46,7 @@ def cli_dem(argv=None) -> int:
         if args.extend is not None and not args.resume:
             raise SceneError("--extend: needs --resume (it lengthens an existing run)")
         if args.out is not None:
-            from rheo.provenance import check_out_dir
+            from rheo.core.provenance import check_out_dir
             try:
                 check_out_dir(args.out)
             except ValueError as err:

@@ -4,7 +4,7 @@ import shutil
 
 import pytest
 
-from rheo.provenance import atomic_write_text, umask_mode
+from rheo.core.provenance import atomic_write_text, umask_mode
 
 
 def test_outputs_follow_the_umask(tmp_path):

@@ -88,7 +88,7 @@ def cli_validate(argv=None) -> int:
     if args.U is not None and not all(0.0 < u < 100.0 for u in args.U):
         print(f"rheo validate: error: --U {args.U}: allowed 0 < U < 100 m/s", file=sys.stderr)
         return 2
-    from rheo.provenance import check_out_dir
+    from rheo.core.provenance import check_out_dir
     try:
         check_out_dir(args.out)
     except ValueError as err:

@@ -257,7 +257,7 @@ def _check_numbers(args) -> None:
 def _run(args) -> int:
     from . import average, coords as C, rundir
     _check_numbers(args)
-    from rheo.provenance import check_out_dir
+    from rheo.core.provenance import check_out_dir
     check_out_dir(args.out)
     src = _source(args)
     sc = src.scene
