@@ -6,7 +6,7 @@ import pytest
 from dem import readers
 from dem.cg import cli
 
-from test_cg_cli import _cell
+from test_cg_cli import make_cell
 
 
 def _run(tmp_path, *extra, dumps="snap.*.dump"):
@@ -29,14 +29,14 @@ def _edit(path, **change):
     (["--types", "99"], "--types 99: no grain of these types"),
 ])
 def test_bad_options_are_named(tmp_path, capsys, args, message):
-    _cell(tmp_path, steps=(1000, 2000))
+    make_cell(tmp_path, steps=(1000, 2000))
     assert _run(tmp_path, *args) == 2
     assert message in capsys.readouterr().err
 
 
 def test_non_finite_grain_is_refused(tmp_path, capsys):
     """One NaN velocity used to turn v, p, tau, mu, T into NaN in every bin."""
-    _cell(tmp_path, steps=(1000, 2000))
+    make_cell(tmp_path, steps=(1000, 2000))
     _edit(tmp_path / "snap.2000.dump", vx=lambda a: np.where(np.arange(a.size) == 7, np.nan, a))
     assert _run(tmp_path) == 2
     err = capsys.readouterr().err
@@ -44,14 +44,14 @@ def test_non_finite_grain_is_refused(tmp_path, capsys):
 
 
 def test_nan_position_is_refused_not_dropped(tmp_path, capsys):
-    _cell(tmp_path, steps=(1000, 2000))
+    make_cell(tmp_path, steps=(1000, 2000))
     _edit(tmp_path / "snap.1000.dump", x=lambda a: np.where(np.arange(a.size) < 3, np.nan, a))
     assert _run(tmp_path) == 2
     assert "3 grain(s) with non-finite x, y, z" in capsys.readouterr().err
 
 
 def test_same_snapshot_under_two_names_is_refused(tmp_path, capsys):
-    _cell(tmp_path, steps=(1000, 2000))
+    make_cell(tmp_path, steps=(1000, 2000))
     (tmp_path / "snap.copy.dump").write_text((tmp_path / "snap.2000.dump").read_text())
     assert _run(tmp_path) == 2
     assert "appear twice" in capsys.readouterr().err
@@ -59,7 +59,7 @@ def test_same_snapshot_under_two_names_is_refused(tmp_path, capsys):
 
 def test_empty_snapshot_is_refused(tmp_path, capsys):
     """A snapshot with no grains used to lower phi by 10 % silently."""
-    _cell(tmp_path, steps=(1000, 2000))
+    make_cell(tmp_path, steps=(1000, 2000))
     _edit(tmp_path / "snap.2000.dump", **{k: (lambda a: a[:0]) for k in
                                           ("id", "type", "x", "y", "z", "vx", "vy", "vz",
                                            "radius", "mass")})

@@ -1,8 +1,9 @@
 """The package layout, checked by parsing every module with ``ast``:
 
 * no module imports a private name (``_x``) of another module, or a private
-  module (``_m.py``) from outside its own package, or reads a private
-  attribute (``mod._x``) of an imported module;
+  module (``_m.py``) from outside its own package; no module of the packages
+  reads a private attribute (``mod._x``) of an imported module (tests may, to
+  probe a private function of the module they test);
 * no module of ``rheo/`` other than ``rheo/cli.py`` imports ``dem`` or
   ``validation``;
 * the rooms of ``rheo/`` import only the rooms below them (``rheo/__init__.py``):
@@ -99,9 +100,10 @@ def violations(source: str, module: str, *, is_package: bool = False, root: Path
                 imports.append(src)
                 if _private(a.name):
                     out.append(f"{module}: from {src} import {a.name} (private name of another module)")
+    library = module.split(".")[0] in PACKAGES     # tests may probe private functions by attribute
     for node in ast.walk(tree):
-        if (isinstance(node, ast.Attribute) and _private(node.attr) and isinstance(node.value, ast.Name)
-                and node.value.id in imported_modules):
+        if (library and isinstance(node, ast.Attribute) and _private(node.attr)
+                and isinstance(node.value, ast.Name) and node.value.id in imported_modules):
             out.append(f"{module}: {node.value.id}.{node.attr} (private attribute of another module)")
     if module.split(".")[0] == "dem":             # DEM needs scenes and laws, not the FE solvers
         for name in imports:
@@ -139,7 +141,8 @@ def test_checker_catches_each_rule():
     assert violations("from rheo.fe.output import _sample\n", "rheo.solvers.planar")
     assert violations("from .rz import _walls\n", "rheo.solvers.planar")
     assert violations("from dem.cg import _jit1d\n", "validation.fits")
-    assert violations("import rheo.fe.swirl as s\nx = s._private_thing\n", "tests.test_x")
+    assert violations("import rheo.fe.swirl as s\nx = s._private_thing\n", "validation.fits")
+    assert violations("from rheo.fe import swirl\nswirl._private_thing\n", "dem.cg.fields")
     assert violations("def f():\n    import validation.fits\n", "rheo.solvers.radial")
     assert violations("from dem.cg.fields import x\n", "rheo.core.scene")
     assert violations("from ..fe import domain\n", "rheo.laws.mu_I")
