@@ -33,6 +33,7 @@ ROOT = Path(__file__).resolve().parents[1]
 PYTHON = sys.executable
 NUMBER = re.compile(r"[-+]?(?:\d+\.\d*|\.\d+|\d+)(?:[eE][-+]?\d+)?")
 SKIP = re.compile(r"command|versions|commit|^#|<!--|wall time|seconds", re.IGNORECASE)
+TIME = re.compile(r"\b\d+(?:\.\d+)? s\b")          # "7.3 s": wall-clock time in the text
 REFERENCE = "validation/dem_reference/reference"
 VALIDATE_RUNS = {  # name -> arguments (relative to the tree), as in validation/make_reports.sh
     "reference": [*(f"{REFERENCE}/reference_U{u}" for u in ("017", "054", "170")),
@@ -69,6 +70,7 @@ def compare_text(a: str, b: str, *, time_columns=True) -> list[str]:
                 y = "|".join(c for k, c in enumerate(cy) if k not in skip_cols)
         elif not x.startswith("|"):
             skip_cols = set()
+        x, y = TIME.sub("<time>", x), TIME.sub("<time>", y)
         if NUMBER.sub("#", x) != NUMBER.sub("#", y):
             out.append(f"line {i + 1}: text differs:\n    {x[:160]}\n    {y[:160]}")
             continue
