@@ -69,7 +69,7 @@ def test_empty_snapshot_is_refused(tmp_path, capsys):
 
 def test_empty_contact_dump_is_named(tmp_path, capsys):
     """It used to say 'moments of different kinds cannot be averaged'."""
-    _cell(tmp_path, steps=(1000, 2000))
+    make_cell(tmp_path, steps=(1000, 2000))
     c = readers.read_contacts(tmp_path / "contacts.2000.dump")[0]
     for k in ("x1", "y1", "z1", "x2", "y2", "z2", "id1", "id2", "periodic", "fx", "fy", "fz"):
         c[k] = c[k][:0]
@@ -79,7 +79,7 @@ def test_empty_contact_dump_is_named(tmp_path, capsys):
 
 
 def test_contacts_of_another_dump_are_refused(tmp_path, capsys):
-    _cell(tmp_path, steps=(1000, 2000))
+    make_cell(tmp_path, steps=(1000, 2000))
     c = readers.read_contacts(tmp_path / "contacts.2000.dump")[0]
     c["id1"] = c["id1"] + 100000
     readers.write_dump(tmp_path / "contacts.2000.dump", [c], local=True)
