@@ -34,3 +34,13 @@ def test_sweep_writes_what_the_command_writes(seed_scene, tmp_path):
             a, b = Profile.read_csv(tmp_path / "api" / rel), Profile.read_csv(tmp_path / "cli" / rel)
             assert all(np.array_equal(a[k], b[k]) for k in a.fields), rel
     assert rheo.sweep(seed_scene, None, U=[0.017])[0].meta["U"] == pytest.approx(0.017)
+
+
+def test_every_result_carries_the_same_metadata_keys(seed_scene):
+    from rheo.solvers.annulus import AnnulusSolver
+    keys = {"scene", "model", "params", "solver", "U", "numerics", "scene_toml"}
+    radial = RadialSolver(seed_scene).solve(mu_i=0.33)
+    annulus = AnnulusSolver(seed_scene, h=seed_scene.geometry.gap / 6).solve(mu_i=0.33)
+    for res in (radial, annulus):
+        assert keys <= set(res.meta), keys - set(res.meta)
+        assert res.meta["numerics"]["dimension"] in (1, 2) and res.meta["mu_i"] == 0.33

@@ -17,7 +17,7 @@ from ..core.profile import Profile
 from ..core.scene import Scene
 from ..fe import domain
 from ..fe.fluidity import COOPERATIVE, GRADIENT, FluidityProblem
-from .base import Result
+from .base import Result, solve_meta
 from .imposed import mu_i_for_speed
 
 
@@ -80,8 +80,8 @@ class AnnulusSolver:
         fields = {"v": v, "omega": omega, "gammadot": gammadot, "mu": mu,
                   "I": law.inertial_number(gammadot, mat.d, p, mat.rho_s), "g": gammadot / mu,
                   "v_planar": law.planar_velocity(r, gd)}
-        meta = {"scene": sc.name, "model": sc.model.name, "params": sc.model.params, "mu_i": mu_i,
-                "U": float(v[0]), "numerics": {"dimension": 2, "degree": sc.numerics.degree,
-                                               "h": self.h, "rays": self.rays},
-                "scene_toml": sc.source}
+        meta = solve_meta(sc, solver="2D annulus, prescribed Couette stress (rheo.solvers.annulus)",
+                          U=float(v[0]), mu_i=mu_i,
+                          numerics={"dimension": 2, "degree": sc.numerics.degree, "h": self.h,
+                                    "rays": self.rays})
         return Result(Profile({"r": r}, fields, meta=meta), mesh=self.tagged.mesh, problem=fe)

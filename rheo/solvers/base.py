@@ -75,6 +75,15 @@ class Result:
         return where / "profile.csv"
 
 
+def solve_meta(scene, *, solver: str, U: float, numerics: dict, **extra) -> dict:
+    """The metadata every solver's Result carries, with the same keys: scene,
+    model, params, solver (a description), U (m/s), the solver's ``extra``
+    keys (mu_i, sample, ...), numerics (dimension, degree, mesh sizes, ...)
+    and the scene's TOML."""
+    return {"scene": scene.name, "model": scene.model.name, "params": scene.model.params,
+            "solver": solver, "U": U, **extra, "numerics": numerics, "scene_toml": scene.source}
+
+
 def choose(scene, dim: int | None = None) -> tuple[str, str]:
     """Which solver a scene needs, and why: model only what the scene requires.
 

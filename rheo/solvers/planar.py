@@ -32,7 +32,7 @@ from ..core.profile import Profile
 from ..core.scene import Scene
 from ..fe.output import sample
 from ..fe.planar import PlanarProblem
-from .base import Result
+from .base import Result, solve_meta
 from .radial import RadialSolver
 
 
@@ -156,13 +156,12 @@ class PlanarSolver:
 
     def _meta(self, U, prob, what):
         sc = self.scene
-        return {"scene": sc.name, "model": sc.model.name, "params": sc.model.params, "U": U,
-                "p": sc.loading.p, "eccentricity": self.offset, "sample": what,
-                "solver": "planar coupled annulus (rheo.fe.planar), Taylor-Hood P2/P1 + P2 log-fluidity",
-                "numerics": {"dimension": 2, "degree": sc.numerics.degree, "h": self.h,
-                             "dofs": prob.W.dofmap.index_map.size_global * prob.W.dofmap.index_map_bs},
-                "newton": [(label, len(h) - 1) for label, h in prob.history],
-                "scene_toml": sc.source}
+        return solve_meta(
+            sc, solver="planar coupled annulus (rheo.fe.planar), Taylor-Hood P2/P1 + P2 log-fluidity",
+            U=U, p=sc.loading.p, eccentricity=self.offset, sample=what,
+            newton=[(label, len(h) - 1) for label, h in prob.history],
+            numerics={"dimension": 2, "degree": sc.numerics.degree, "h": self.h,
+                      "dofs": prob.W.dofmap.index_map.size_global * prob.W.dofmap.index_map_bs})
 
 
 def ray_profiles(result: Result) -> dict:

@@ -21,7 +21,7 @@ from ..core.profile import Profile
 from ..core.scene import Scene
 from ..fe import domain
 from ..fe.fluidity import COOPERATIVE, GRADIENT, FluidityProblem
-from .base import Result
+from .base import Result, solve_meta
 from .imposed import mu_i_for_speed
 
 
@@ -93,16 +93,14 @@ class RadialSolver:
             if U is not None:
                 mu_i = self.mu_i_for(U)
             r, fields = self._fe_fields(mu_i) if self.fe is not None else self._local_fields(mu_i)
-        meta = {
-            "scene": self.scene.name, "model": self.model, "params": self.params,
-            "mu_i": mu_i, "U": float(fields["v"][0]), "p": self.p, "d": self.d, "rho_s": self.rho_s,
-            "r_in": self.r_in, "r_out": self.r_out,
-            "numerics": {"dimension": 1, "degree": self.scene.numerics.degree,
-                         "cells": self.scene.numerics.cells},
-            "kinematics": "v = r omega, gammadot = -r domega/dr, omega(r_out) = 0; "
-                          "v_planar = seed's planar integration (for comparison only)",
-            "scene_toml": self.scene.source,
-        }
+        meta = solve_meta(
+            self.scene, solver="1D radial, prescribed Couette stress (rheo.solvers.radial)",
+            U=float(fields["v"][0]), mu_i=mu_i, p=self.p, d=self.d, rho_s=self.rho_s,
+            r_in=self.r_in, r_out=self.r_out,
+            kinematics="v = r omega, gammadot = -r domega/dr, omega(r_out) = 0; "
+                       "v_planar = seed's planar integration (for comparison only)",
+            numerics={"dimension": 1, "degree": self.scene.numerics.degree,
+                      "cells": self.scene.numerics.cells})
         return Result(Profile({"r": r}, fields, meta=meta))
 
     def _local_fields(self, mu_i):

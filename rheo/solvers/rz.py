@@ -29,7 +29,7 @@ from ..core.scene import Scene
 from ..fe.conditions import Load, Walls
 from ..fe.output import sample
 from ..fe.swirl import SwirlProblem
-from .base import Result
+from .base import Result, solve_meta
 
 
 def walls(scene: Scene, U: float) -> Walls:
@@ -165,14 +165,13 @@ class AxisymmetricSolver:
 
     def _meta(self, U, prob, note, what):
         sc = self.scene
-        return {"scene": sc.name, "model": sc.model.name, "params": sc.model.params, "U": U,
-                "sample": what, "solver": self.SOLVER,
-                "boundary": {"base": sc.boundary.base, "top": sc.boundary.top},
-                "numerics": {"dimension": 2, "degree": sc.numerics.degree, "h": self.h,
-                             "eps": sc.numerics.eps, "regularisation": sc.numerics.regularisation,
-                             "dofs": prob.W.dofmap.index_map.size_global * prob.W.dofmap.index_map_bs},
-                "newton": [(label, len(h) - 1) for label, h in prob.history],
-                "note": note, "scene_toml": sc.source}
+        return solve_meta(
+            sc, solver=self.SOLVER, U=U, sample=what,
+            boundary={"base": sc.boundary.base, "top": sc.boundary.top},
+            newton=[(label, len(h) - 1) for label, h in prob.history], note=note,
+            numerics={"dimension": 2, "degree": sc.numerics.degree, "h": self.h,
+                      "eps": sc.numerics.eps, "regularisation": sc.numerics.regularisation,
+                      "dofs": prob.W.dofmap.index_map.size_global * prob.W.dofmap.index_map_bs})
 
 
 def shear_zone(r: np.ndarray, omega: np.ndarray, omega_disc: float) -> dict:
