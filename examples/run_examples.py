@@ -202,7 +202,7 @@ def eccentric(lines):
     its = sum(n for _, n in res.profile.meta["newton"])
     mu_w = {ang: float(ray["mu"][0]) for ang, ray in ray_profiles(res).items()}
     lines += ["## 5. Eccentric Couette cell (seed material, offset 0.3 gap; planar coupled solver)", "",
-              f"{res['mid'].meta['numerics']['dofs']} dofs (P2/P1 Taylor-Hood + P2 log-fluidity, h = gap/10), "
+              f"{res.profile.meta['numerics']['dofs']} dofs (P2/P1 Taylor-Hood + P2 log-fluidity, h = gap/10), "
               f"{its} Newton its, {dt:.1f} s. Mean pressure {sc.loading.p:g} Pa imposed; mid-gap pressure "
               f"range {az['p'].min() - sc.loading.p:+.2f} to {az['p'].max() - sc.loading.p:+.2f} Pa; the concentric "
               f"cell at the same h scatters by {p0.min():+.2f} to {p0.max():+.2f} Pa (P1 pressure, discretisation "
