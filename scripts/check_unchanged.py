@@ -7,6 +7,9 @@
   ``examples/`` in a scratch directory, so nothing committed is overwritten)
   and compare them with the committed file; with ``--base`` also with the
   tables the base revision's code writes.
+* ``--demo``: ``rheo demo --no-validate`` (the four models on the seed cell,
+  1D) with this tree's code and the base revision's; every profile CSV
+  compared field by field (max |difference| / max |field| <= 1e-9).
 * ``--validation``: run ``rheo validate`` on the committed reference DEM data
   (the inputs of ``validation/make_reports.sh``) with this tree's code and with
   the base revision's code (``git archive REV``), and compare the reports
@@ -126,6 +129,31 @@ def run_validation(tree: Path, work: Path, bootstrap: int) -> dict[str, Path]:
     return out
 
 
+def compare_profiles(a: Path, b: Path, rtol: float = 1e-9) -> tuple[list[str], float]:
+    """Differences of the profile CSVs under two directories, field by field;
+    and the largest max |difference| / max |field| found."""
+    sys.path.insert(0, str(ROOT))
+    import numpy as np
+    from rheo.core.profile import Profile
+    out, worst = [], 0.0
+    for pb in sorted(b.rglob("*.csv")):
+        pa = a / pb.relative_to(b)
+        if not pa.is_file():
+            out.append(f"{pb.relative_to(b)}: only in base")
+            continue
+        x, y = Profile.read_csv(pa), Profile.read_csv(pb)
+        if list(x.fields) != list(y.fields):
+            out.append(f"{pb.relative_to(b)}: fields {list(x.fields)} != {list(y.fields)}")
+            continue
+        for k in y.fields:
+            scale = float(np.nanmax(np.abs(y[k]))) if np.isfinite(y[k]).any() else 0.0
+            err = float(np.nanmax(np.abs(x[k] - y[k]))) / scale if scale > 0 else float(np.nanmax(np.abs(x[k])))
+            worst = max(worst, err)
+            if not err <= rtol:
+                out.append(f"{pb.relative_to(b)}: {k} differs by {err:.3e} of its maximum")
+    return out, worst
+
+
 def compare_dirs(a: Path, b: Path) -> list[str]:
     """Differences of the text outputs (md, csv) of two report directories."""
     out = []
@@ -143,6 +171,7 @@ def compare_dirs(a: Path, b: Path) -> list[str]:
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--examples", action="store_true")
+    ap.add_argument("--demo", action="store_true")
     ap.add_argument("--validation", action="store_true")
     ap.add_argument("--base", default=None, help="git revision to compare with (e.g. main)")
     ap.add_argument("--bootstrap", type=int, default=50, help="bootstrap replicates of rheo validate")
@@ -171,6 +200,20 @@ def main(argv=None) -> int:
             lines += [f"## examples/results.md: branch vs base: {len(diffs)} differences", ""]
             lines += [f"- {d}" for d in diffs[:50]] + [""]
             bad += bool(diffs)
+    if args.demo:
+        if base is None:
+            ap.error("--demo compares with a base revision: give --base")
+        runs = {}
+        for name, tree in (("branch", ROOT), ("base", base)):
+            dest = work / "demo" / name
+            shutil.rmtree(dest, ignore_errors=True)
+            _rheo(tree, ["demo", "--no-validate", "--out", str(dest)], cwd=work)
+            runs[name] = dest
+        diffs, worst = compare_profiles(runs["branch"], runs["base"])
+        lines += [f"## rheo demo --no-validate (4 models x 3 speeds, 1D): branch vs base: {len(diffs)} "
+                  f"differences (largest relative deviation {worst:.1e})", ""]
+        lines += [f"- {d}" for d in diffs[:50]] + [""]
+        bad += bool(diffs)
     if args.validation:
         if base is None:
             ap.error("--validation compares with a base revision: give --base")
