@@ -83,3 +83,12 @@ def test_coarse_graining_with_lucy_conserves_mass_and_agrees_with_the_gaussian_i
     bulk = (co.centres > r_in + 4 * D) & (co.centres < r_out - 4 * D)
     assert np.allclose(lucy["omega"][bulk], gauss["omega"][bulk], rtol=0.05)
     assert np.allclose(lucy["rho"][bulk], gauss["rho"][bulk], rtol=0.1)
+
+
+def test_gradient_of_the_d_dimensional_kernel():
+    k = Lucy(D, dim=2)
+    rng = np.random.default_rng(1)
+    dx = rng.uniform(-0.9 * k.c, 0.9 * k.c, (50, 2))
+    h = 1e-9
+    num = np.column_stack([(k.value(dx + h * e) - k.value(dx - h * e)) / (2 * h) for e in np.eye(2)])
+    assert np.allclose(k.gradient(dx), num, rtol=1e-5, atol=1e-6 * np.abs(num).max())

@@ -78,9 +78,9 @@ def point_sums(kernel, probes, nodes, Q, walls, domain, kinds=("val",), cells=No
     if "der" in kinds:
         if cells is not None:
             raise ValueError("derivatives are not available for cell averages")
+        grad = kernel.gradient(dx)
         for a in range(D):
-            g = -dx[:, a] / kernel.w ** 2 * w
-            Sa = sparse.csr_matrix((g, (i, j)), shape=(len(img), len(nodes)))
+            Sa = sparse.csr_matrix((grad[:, a], (i, j)), shape=(len(img), len(nodes)))
             np.add.at(out["der"][a], back, (Sa @ Q) * sgn[:, a:a + 1])
     return out
 
