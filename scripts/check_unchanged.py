@@ -88,6 +88,26 @@ def compare_text(a: str, b: str, *, time_columns=True) -> list[str]:
     return out
 
 
+def compare_sections(a: str, b: str) -> list[str]:
+    """:func:`compare_text` per ``## `` section of two Markdown files (so that
+    sections appended in another order or after a comment still line up)."""
+    def sections(text):
+        out, cur = {}, None
+        for line in text.splitlines():
+            if line.startswith("## "):
+                cur = line
+                out[cur] = []
+            elif cur is not None and not line.startswith("<!--"):
+                out[cur].append(line)
+        return {k: "\n".join(v).strip() for k, v in out.items()}
+    sa, sb = sections(a), sections(b)
+    out = [f"section only in one file: {k}" for k in sorted(set(sa) ^ set(sb))]
+    for k in sa:
+        if k in sb:
+            out += [f"{k[3:40]}...: {d}" for d in compare_text(sa[k], sb[k])]
+    return out
+
+
 def _env(tree: Path) -> dict:
     env = dict(os.environ)
     env["PYTHONPATH"] = str(tree)
@@ -190,13 +210,13 @@ def main(argv=None) -> int:
     bad = 0
     if args.examples:
         mine = run_examples(ROOT, work / "branch")
-        diffs = compare_text(mine, (ROOT / "examples" / "results.md").read_text())
+        diffs = compare_sections(mine, (ROOT / "examples" / "results.md").read_text())
         lines += [f"## examples/results.md regenerated vs committed: {len(diffs)} differences", ""]
         lines += [f"- {d}" for d in diffs[:50]] + [""]
         bad += bool(diffs)
         if base is not None:
             theirs = run_examples(base, work / "base")
-            diffs = compare_text(mine, theirs)
+            diffs = compare_sections(mine, theirs)
             lines += [f"## examples/results.md: branch vs base: {len(diffs)} differences", ""]
             lines += [f"- {d}" for d in diffs[:50]] + [""]
             bad += bool(diffs)
