@@ -14,6 +14,8 @@ scene needs and why; :func:`solve` and :func:`sweep` do what ``rheo solve`` does
 """
 from __future__ import annotations
 
+import gc
+
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -194,7 +196,27 @@ def sweep(scene, out: str | Path | None = None, *, dim: int | None = None, U=Non
     solver = solver_class(kind)(scene)
     todo = cases(scene, U, mu_i)
     results = []
+    # On several ranks PETSc objects (MUMPS factors above all) must be destroyed
+    # collectively.  Left to each rank's garbage collector, a NonlinearProblem of an
+    # earlier case is freed on one rank inside a collective call of the other, and
+    # both hang at exit; so collect at the same points on every rank.
+    distributed = comm.size > 1
+    if distributed:
+        gc.disable()
+    try:
+        return _sweep(solver, scene, todo, out, results, comm, log)
+    finally:
+        if distributed:
+            del solver
+            gc.collect()
+            gc.enable()
+
+
+def _sweep(solver, scene, todo, out, results, comm, log):
+    rank0 = comm.rank == 0
     for case, value in todo:
+        if comm.size > 1:
+            gc.collect()
         res = solver.solve(**{case: value})
         prof = res.profile
         title = f"{scene.name}: {scene.model.name}, {case} = {value:g}"
