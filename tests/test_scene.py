@@ -1,5 +1,6 @@
 """Scene parsing: the bundled default, and a clear error for every bad value."""
 import copy
+from pathlib import Path
 import tomllib
 
 import pytest
@@ -94,3 +95,28 @@ def test_missing_file_and_bad_toml(tmp_path):
     bad.write_text("[geometry\n")
     with pytest.raises(SceneError, match="not valid TOML"):
         scene.load(bad)
+
+
+@pytest.mark.parametrize("name", ["/tmp/evil", "../../x", "a/b", "", ".hidden", "x" * 101])
+def test_scene_name_cannot_escape_the_output_folder(name):
+    """Issue 12: a name that is a path wrote outside the working directory."""
+    from rheo.core import scene as scenes
+    from rheo.core.errors import SceneError
+    with pytest.raises(SceneError, match=r"\[scene\] name"):
+        scenes.parse({"scene": {"name": name}})
+
+
+def test_scene_file_encodings_and_directories(tmp_path):
+    from rheo.core import scene as scenes
+    from rheo.core.errors import SceneError
+    good = (Path(scenes.__file__).resolve().parents[1] / "scenes" / "couette_seed.toml").read_text()
+    (tmp_path / "bom.toml").write_bytes("\ufeff".encode() + good.encode())
+    assert scenes.load(tmp_path / "bom.toml").model.name == scenes.load(
+        Path(scenes.__file__).resolve().parents[1] / "scenes" / "couette_seed.toml").model.name
+    (tmp_path / "latin.toml").write_bytes('[scene]\ndescription = "caf\xe9"\n'.encode("latin-1"))
+    with pytest.raises(SceneError, match="latin.toml.*not UTF-8"):
+        scenes.load(tmp_path / "latin.toml")
+    with pytest.raises(SceneError, match="is a directory"):
+        scenes.load(tmp_path)
+    with pytest.raises(SceneError, match="description"):
+        scenes.parse({"scene": {"name": "ok", "description": 123}})

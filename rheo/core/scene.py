@@ -9,6 +9,8 @@ raises :class:`SceneError` naming the key, the value and what is allowed.
 """
 from __future__ import annotations
 
+import re
+
 import tomllib
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -214,6 +216,15 @@ SOLVERS = ("auto", "radial", "annulus", "axisymmetric", "planar", "meridional")
 def parse(data: dict, *, name: str = "scene", source: str = "") -> Scene:
     """Validate a scene given as a (TOML-decoded) dictionary."""
     no_unknown(data, "top level", _TABLES)
+    meta = table(data, "scene", required=False)
+    no_unknown(meta, "scene", {"name", "description"})
+    if "description" in meta and not isinstance(meta["description"], str):
+        raise SceneError(f"[scene] description = {meta['description']!r}: allowed a string")
+    scene_name = meta.get("name", name)
+    if not isinstance(scene_name, str) or not _NAME.fullmatch(scene_name):
+        raise SceneError(f"[scene] name = {scene_name!r}: allowed 1-100 letters, digits, '.', '_' "
+                         "or '-', starting with a letter or digit (it names output folders, "
+                         "so no path separators)")
 
     g = table(data, "geometry")
     no_unknown(g, "geometry", {"r_in", "r_out", "depth", "split_radius", "eccentricity"})
@@ -308,19 +319,26 @@ def parse(data: dict, *, name: str = "scene", source: str = "") -> Scene:
     if (num.inertia or num.solver == "meridional") and geo.depth is None:
         asked = "inertia = true" if num.inertia else "solver = 'meridional'"
         raise SceneError(f"[numerics] {asked}: the full r-z solver needs [geometry] depth (m)")
-    meta = table(data, "scene", required=False)
-    no_unknown(meta, "scene", {"name", "description"})
     dem = table(data, "dem", required=False)
     return Scene(geo, mat, loading, model, num, boundary, dict(dem),
-                 name=str(meta.get("name", name)), source=source)
+                 name=scene_name, source=source)
+
+
+_NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9._-]{0,99}")
 
 
 def load(path: str | Path) -> Scene:
     """Read and validate a TOML scene file."""
     path = Path(path)
+    if path.is_dir():
+        raise SceneError(f"scene file {str(path)!r}: is a directory, allowed: a TOML file")
     if not path.is_file():
         raise SceneError(f"scene file {str(path)!r}: not found")
-    text = path.read_text()
+    try:
+        text = path.read_bytes().decode("utf-8-sig")      # a UTF-8 BOM is fine
+    except UnicodeDecodeError as err:
+        raise SceneError(f"scene file {str(path)!r}: not UTF-8 ({err.reason} at byte "
+                         f"{err.start}); save it as UTF-8") from None
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as err:
