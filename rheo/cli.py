@@ -12,7 +12,7 @@ import sys
 from pathlib import Path
 
 from .core import scene as scenes
-from .core.errors import SceneError
+from .core.errors import SceneError, SolverError
 from .core.scene import MODELS
 from .core.seed import switch_model
 
@@ -26,6 +26,7 @@ def solve_scene(sc, out: Path, dim: int | None = None, U=None, mu_i=None, quiet=
 
 def cmd_solve(args) -> int:
     """``rheo solve``: the scene (optionally with another model), every loading case, files under --out."""
+    _check_overrides(args)                     # the flags obey the scene file's rules
     sc = scenes.load(args.scene)
     if args.model:
         sc, filled = switch_model(sc, args.model)
@@ -35,6 +36,17 @@ def cmd_solve(args) -> int:
     out = Path(args.out or Path("results") / sc.name / sc.model.name)
     solve_scene(sc, out, dim=args.dim, U=args.U, mu_i=args.mu_i)
     return 0
+
+
+def _check_overrides(args) -> None:
+    from .core.checks import number
+    if args.mu_i is not None:
+        number({"mu_i": args.mu_i}, "loading] (--mu-i", "mu_i", lo=0.0, hi=scenes.MU_I_MAX)
+    for u in args.U or ():
+        number({"U": u}, "loading] (--U", "U", lo=0.0, hi=scenes.U_MAX)
+    if args.out is not None:
+        from .core.provenance import check_out_dir
+        check_out_dir(args.out)
 
 
 def cmd_demo(args) -> int:
@@ -181,3 +193,6 @@ def main(argv=None) -> int:
     except (SceneError, ValueError) as err:
         print(f"rheo {args.command}: error: {err}", file=sys.stderr)
         return 2
+    except SolverError as err:              # non-convergence: its residual history, no traceback
+        print(f"rheo {args.command}: solver error: {err}", file=sys.stderr)
+        return 1

@@ -1,5 +1,6 @@
 """The command line: outputs, provenance, clear errors."""
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -58,3 +59,18 @@ def test_profile_round_trip(tmp_path):
     assert back.meta["nested"] == {"a": 1}
     with pytest.raises(KeyError, match="has: v, v_se"):
         prof["T"]
+
+
+@pytest.mark.parametrize("flag", [["--mu-i", "-1"], ["--mu-i", "nan"], ["--mu-i", "0"],
+                                  ["--mu-i", "inf"], ["--mu-i", "1e300"], ["--U", "-0.1"],
+                                  ["--U", "0.05", "nan"]])
+def test_solve_overrides_obey_the_scene_rules(tmp_path, capsys, flag):
+    """Issue 12: --mu-i -1 solved with mu = -1 at the wall; nan/0/inf/1e300 gave
+    tracebacks. Now the scene file's checks, exit 2, before any solve."""
+    from rheo.cli import main
+    seed = Path(scene.__file__).resolve().parents[1] / "scenes" / "couette_seed.toml"
+    rc = main(["solve", str(seed), *flag, "--out", str(tmp_path / "o")])
+    assert rc == 2
+    err = capsys.readouterr().err
+    assert "(--mu-i" in err or "(--U" in err
+    assert not (tmp_path / "o").exists()

@@ -253,8 +253,8 @@ def parse(data: dict, *, name: str = "scene", source: str = "") -> Scene:
         raw = ld["U"] if isinstance(ld["U"], list) else [ld["U"]]
         if not raw:
             raise SceneError("[loading] U = []: give at least one speed")
-        U = tuple(number({"U": u}, "loading", "U", lo=0.0) for u in raw)
-    mu_i = number(ld, "loading", "mu_i", default=None, lo=0.0)
+        U = tuple(number({"U": u}, "loading", "U", lo=0.0, hi=U_MAX) for u in raw)
+    mu_i = number(ld, "loading", "mu_i", default=None, lo=0.0, hi=MU_I_MAX)
     gravity = number(ld, "loading", "gravity", default=0.0, lo=0.0, lo_open=False)
     loading = Loading(p=p, U=U, mu_i=mu_i, gravity=gravity)
 
@@ -325,6 +325,8 @@ def parse(data: dict, *, name: str = "scene", source: str = "") -> Scene:
 
 
 _NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9._-]{0,99}")
+MU_I_MAX = 10.0     # a wall stress ratio beyond any granular friction
+U_MAX = 100.0       # m/s: far beyond dense flow
 
 
 def load(path: str | Path) -> Scene:
