@@ -43,7 +43,7 @@ from .. import laws as law
 from ..laws.mu_I import REGULARISATIONS
 from .backend import PETSc, dolfinx, ufl
 from .conditions import smooth_floor
-from .newton import Newton
+from .newton import NEWTON_PETSC_OPTIONS, Newton
 
 fem = dolfinx.fem
 
@@ -173,10 +173,7 @@ class StokesFluidity:
             self.bcs.append(fem.dirichletbc(val, dofs, sub))
         self.problem = fem.petsc.NonlinearProblem(
             self.F, self.w, bcs=self.bcs, petsc_options_prefix=f"{prefix}_{id(self)}_",
-            petsc_options={"snes_type": "newtonls", "snes_linesearch_type": "bt",
-                           "snes_rtol": 1e-10, "snes_atol": 1e-13, "snes_stol": 1e-12,
-                           "snes_max_it": 60, "ksp_type": "preonly", "pc_type": "lu",
-                           "pc_factor_mat_solver_type": "mumps"})
+            petsc_options=NEWTON_PETSC_OPTIONS)
         self.snes = self.problem.solver
         self.driver = Newton(self.problem, w=self.w, w_old=self._w_old, F_form=fem.form(self.F),
                              bcs=self.bcs, inv_dtau=self.c["inv_dtau"], label=model)

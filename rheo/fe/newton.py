@@ -104,3 +104,11 @@ class Newton:
         if not finite:
             raise SolverError(f"coupled solve ({self.label}): non-finite solution", hist)
         return self.w
+
+
+#: PETSc options of the coupled Newton solves (swirl and mixed problems):
+#: backtracking Newton, direct MUMPS solve of each step
+NEWTON_PETSC_OPTIONS = {"snes_type": "newtonls", "snes_linesearch_type": "bt",
+                        "snes_rtol": 1e-10, "snes_atol": 1e-13, "snes_stol": 1e-12,
+                        "snes_max_it": 60, "ksp_type": "preonly", "pc_type": "lu",
+                        "pc_factor_mat_solver_type": "mumps"}

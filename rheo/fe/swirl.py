@@ -53,7 +53,7 @@ from ..core.errors import SolverError
 from ..laws.mu_I import REGULARISATIONS
 from .backend import MPI, PETSc, dolfinx, ufl
 from .conditions import Load, Walls, smooth_floor, wall_values
-from .newton import Newton
+from .newton import NEWTON_PETSC_OPTIONS, Newton
 
 fem = dolfinx.fem
 
@@ -180,11 +180,7 @@ class SwirlProblem:
                 self.bcs.append(fem.dirichletbc(val, dofs))
         self.problem = fem.petsc.NonlinearProblem(
             self.F, self.w, bcs=self.bcs, petsc_options_prefix=f"rheo_swirl_{id(self)}_",
-            petsc_options={"snes_type": "newtonls", "snes_linesearch_type": "bt",
-                           "snes_rtol": 1e-10, "snes_atol": 1e-13, "snes_stol": 1e-12,
-                           "snes_max_it": 60,
-                           "ksp_type": "preonly", "pc_type": "lu",
-                           "pc_factor_mat_solver_type": "mumps"})
+            petsc_options=NEWTON_PETSC_OPTIONS)
         self.snes = self.problem.solver
         self.driver = Newton(self.problem, w=self.w, w_old=self._w_old, F_form=fem.form(self.F),
                              bcs=self.bcs, inv_dtau=self.c["inv_dtau"], label=model)

@@ -1,22 +1,9 @@
-r"""Scene -> eccentric annulus mesh -> in-plane coupled solve (:mod:`rheo.fe.planar`)
--> profiles along rays and around the gap.
-
-The problem: in-plane (x-y plane strain) velocity (u_x, u_y), pressure
-and log-fluidity on a gmsh (eccentric) annulus.
-
-Taylor-Hood P2/P1 plus P2 :math:`\ell = \ln(g/g_*)` (:mod:`rheo.fe.mixed` with
-:math:`D = \mathrm{sym}\nabla u`, weight 1, no body force).  The inner cylinder
-(axis at (e, 0)) turns at :math:`\Omega = U/r_{in}` about its own axis,
-:math:`u = \Omega\, e_z\times(x - c)`; the outer wall is at rest; both walls
-have zero fluidity flux.  Every boundary is a velocity condition, so the
-pressure level is set by the scene's confining pressure: its mean over the
-gap is p, imposed through the pseudo-compressible continuity residual of
-:mod:`rheo.fe.mixed` (exact mean, divergence perturbed by ~1e-6 (p - p_mean)/p).
+r"""Scene -> eccentric annulus mesh -> in-plane coupled solve (:mod:`rheo.fe.planar`,
+which states the problem) -> profiles along rays and around the gap.
 
 What needs it: an eccentric inner cylinder (``[geometry] eccentricity``),
-which the 1D solver cannot do.  For a concentric annulus the flow is the 1D
-radial solution (zero-flux walls, imposed U) to discretisation error
-(tests/test_planar.py).
+which the 1D solver cannot do; a concentric annulus gives the 1D radial
+solution to discretisation error (tests/test_planar.py).
 """
 from __future__ import annotations
 
