@@ -119,9 +119,10 @@ def bootstrap(refit, n_batches: int, n: int, seed: int = 1) -> dict:
     """Percentile intervals: ``refit(weights) -> Fit`` on data resampled by
     batch counts ``weights`` (multinomial), ``n`` replicates.  Failed
     replicates are counted, not hidden."""
+    from rheo.core.progress import steps
     rng = np.random.default_rng(seed)
     samples, failed = [], 0
-    for _ in range(n):
+    for _ in steps(range(n), "bootstrap replicates"):
         w = rng.multinomial(n_batches, np.full(n_batches, 1.0 / n_batches))
         try:
             samples.append(refit(w).x)

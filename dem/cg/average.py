@@ -16,6 +16,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from rheo.core.progress import steps
+
 from . import diagnostics
 from .data import CGInputError, Snapshot, snapshot
 from .fields import Moments, derive, moments
@@ -52,7 +54,8 @@ def _as_snapshots(data):
 
 def coarse_grain(data, coords, w, *, kernel="gaussian", cutoff=3.0, shape="sphere", normalisation="exact",
                  d=None, rho_s=None, fluctuation="particle", contact_method="line", n_sub=1,
-                 n_batches=10, include=None, diagnose=True, meta=None, batches_out=None):
+                 n_batches=10, include=None, diagnose=True, meta=None, batches_out=None,
+                 progress=False):
     """Coarse-grain one snapshot or a time series into a :class:`rheo.core.profile.Profile`.
 
     Parameters
@@ -87,6 +90,8 @@ def coarse_grain(data, coords, w, *, kernel="gaussian", cutoff=3.0, shape="spher
     batches_out : list, optional
         If given, the per-batch field dicts are appended to it (for
         bootstrap intervals over the snapshots downstream).
+    progress : bool
+        Show progress over the snapshots on stderr (:mod:`rheo.core.progress`).
 
     Returns
     -------
@@ -98,7 +103,7 @@ def coarse_grain(data, coords, w, *, kernel="gaussian", cutoff=3.0, shape="spher
     snaps = [data] if isinstance(data, (Snapshot, dict)) else data
     kernel = kernels.make(kernel, w, cutoff, dim=coords.dim, shape=shape, normalisation=normalisation)
     moms = []
-    for n_done, raw in enumerate(snaps):
+    for n_done, raw in enumerate(steps(snaps, "coarse-graining snapshots", quiet=not progress)):
         snap = snapshot(raw)
         coords = coords.resolve(snap)
         inc = include(snap) if include is not None else None

@@ -107,7 +107,8 @@ def _files(pattern, what):
 def _read(pattern, kind, columns=None):
     from dem import readers
     out = {}
-    for f in _files(pattern, kind):
+    from rheo.core.progress import steps
+    for f in steps(_files(pattern, kind), f"reading {kind} dumps"):
         snaps = readers.read_contacts(f) if kind != "particle" else readers.read_dump(f)
         for s in snaps:
             out.setdefault(s["timestep"], []).append(columns(s, f) if columns else s)
@@ -330,7 +331,7 @@ def _run(args) -> int:
         print(note)
     batches = []
     prof = average.coarse_grain(snaps, co, w, meta=meta, batches_out=batches,
-                                d=d if sc is not None else None, **kw)
+                                d=d if sc is not None else None, progress=True, **kw)
     if args.grid == "radial" and not args.no_extrapolate:
         from .extrapolate import with_bias_free
         try:                                  # bias-free <name>_w0 columns beside the w fields
