@@ -33,7 +33,9 @@ def cmd_solve(args) -> int:
         if filled:
             print(f"model {args.model}: parameters {', '.join(filled)} from the seed's Table 7.1 "
                   f"(U = 54 mm/s fit)")
-    out = Path(args.out or Path("results") / sc.name / sc.model.name)
+    # a 2D solve gets its own folder: it never replaces the 1D results
+    default = Path("results") / sc.name / (sc.model.name + ("_2d" if args.dim == 2 else ""))
+    out = Path(args.out or default)
     solve_scene(sc, out, dim=args.dim, U=args.U, mu_i=args.mu_i)
     return 0
 

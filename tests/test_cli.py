@@ -74,3 +74,17 @@ def test_solve_overrides_obey_the_scene_rules(tmp_path, capsys, flag):
     err = capsys.readouterr().err
     assert "(--mu-i" in err or "(--U" in err
     assert not (tmp_path / "o").exists()
+
+
+def test_rerun_clears_what_the_previous_run_wrote(tmp_path):
+    """Issue 12: an --out folder kept stale U_*/ folders and figures of an
+    earlier run; now a sweep clears what the previous one wrote (only that)."""
+    from rheo.cli import main
+    seed = Path(scene.__file__).resolve().parents[1] / "scenes" / "couette_seed.toml"
+    out = tmp_path / "o"
+    assert main(["solve", str(seed), "--U", "0.017", "0.054", "--out", str(out)]) == 0
+    assert (out / "U_0.017" / "profile.csv").is_file()
+    (out / "mine.txt").write_text("user file")
+    assert main(["solve", str(seed), "--U", "0.17", "0.054", "--out", str(out)]) == 0
+    assert not (out / "U_0.017").exists()
+    assert (out / "U_0.17" / "profile.csv").is_file() and (out / "mine.txt").is_file()

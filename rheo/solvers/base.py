@@ -200,6 +200,11 @@ def sweep(scene, out: str | Path | None = None, *, dim: int | None = None, U=Non
     # collectively.  Left to each rank's garbage collector, a NonlinearProblem of an
     # earlier case is freed on one rank inside a collective call of the other, and
     # both hang at exit; so collect at the same points on every rank.
+    if out is not None and rank0:
+        gone = _clear_outputs(Path(out))
+        if gone:
+            log(f"  cleared {len(gone)} file(s) of the previous run in {out}")
+    comm.barrier()
     distributed = comm.size > 1
     if distributed:
         gc.disable()
@@ -219,7 +224,7 @@ def _sweep(solver, scene, todo, out, results, comm, log):
             gc.collect()
         res = solver.solve(**{case: value})
         prof = res.profile
-        title = f"{scene.name}: {scene.model.name}, {case} = {value:g}"
+        title = f"{scene.name}: {scene.model.name}, {_case_label(case, value)}"
         prof.meta["title"] = title
         prof.meta["mpi_ranks"] = comm.size
         results.append(res)
@@ -231,10 +236,49 @@ def _sweep(solver, scene, todo, out, results, comm, log):
         if "u_sec_max" in prof.meta:
             extra += (f", secondary flow max |(u_r, u_z)| = {prof.meta['u_sec_max']:.3e} m/s, "
                       f"max |p - p_lith| = {prof.meta['dp_max']:.3e} Pa")
-        log(f"  {case} = {value:g}: mu_i = {prof.meta.get('mu_i')}, U = {prof.meta['U']:.6g} m/s"
+        mu = prof.meta.get("mu_i")
+        mu_txt = f"{mu:.6g}" if isinstance(mu, (int, float)) else "not imposed"
+        log(f"  {_case_label(case, value)}: mu_i = {mu_txt}, U = {prof.meta['U']:.6g} m/s"
             f"{extra} -> {where / 'profile.csv'}")
     if out is not None and len(todo) > 1 and rank0:
         from ..core.figures import overlay
         overlay([r.profile for r in results], Path(out) / "profiles.png",
-                labels=[f"{k} = {v:g}" for k, v in todo])
+                labels=[_case_label(k, v) for k, v in todo])
+    if out is not None and rank0:
+        _record_outputs(Path(out))
     return results
+
+
+def _case_label(case: str, value: float) -> str:
+    return f"U = {value:g} m/s" if case == "U" else f"{case} = {value:g}"
+
+
+OWNED = ".rheo_outputs.json"     # what a sweep wrote into its folder, cleared by the next
+
+
+def _clear_outputs(out: Path) -> list[str]:
+    """Delete the files the previous sweep into ``out`` wrote (listed in
+    :data:`OWNED`), so stale cases and figures never mix with new ones; files
+    the user put there stay."""
+    import json
+    listing = out / OWNED
+    if not listing.is_file():
+        return []
+    gone = []
+    for rel in json.loads(listing.read_text()):
+        f = out / rel
+        if f.is_file():
+            f.unlink()
+            gone.append(rel)
+    for d in sorted({(out / r).parent for r in gone}, key=lambda q: -len(q.parts)):
+        if d != out and d.is_dir() and not any(d.iterdir()):
+            d.rmdir()
+    listing.unlink()
+    return gone
+
+
+def _record_outputs(out: Path) -> None:
+    import json
+    from ..core.provenance import atomic_write_text
+    files = sorted(str(f.relative_to(out)) for f in out.rglob("*") if f.is_file() and f.name != OWNED)
+    atomic_write_text(out / OWNED, json.dumps(files, indent=0) + "\n")
