@@ -45,7 +45,7 @@ def _check_overrides(args) -> None:
     if args.mu_i is not None:
         number({"mu_i": args.mu_i}, "loading] (--mu-i", "mu_i", lo=0.0, hi=scenes.MU_I_MAX)
     for u in args.U or ():
-        number({"U": u}, "loading] (--U", "U", lo=0.0, hi=scenes.U_MAX)
+        number({"U": u}, "loading] (--U", "U", lo=scenes.U_MIN, lo_open=False, hi=scenes.U_MAX)
     if args.out is not None:
         from .core.provenance import check_out_dir
         check_out_dir(args.out)

@@ -120,3 +120,18 @@ def test_scene_file_encodings_and_directories(tmp_path):
         scenes.load(tmp_path)
     with pytest.raises(SceneError, match="description"):
         scenes.parse({"scene": {"name": "ok", "description": 123}})
+
+
+@pytest.mark.parametrize("table, key, value, message", [
+    ("geometry", "r_out", 1e300, "r_out"), ("material", "d", 1e-300, "d"),
+    ("loading", "gravity", 2.35e17, "gravity"), ("loading", "U", 1e-300, "U")])
+def test_absurd_sizes_are_refused(table, key, value, message):
+    """Issue 12: r_out = 1e300 or d = 1e-300 ended in a SolverError traceback,
+    gravity = 2.35e17 after 80 s; U = 1e-300 was called 'no steady flow'."""
+    from rheo.core import scene as scenes
+    from rheo.core.errors import SceneError
+    path = Path(scenes.__file__).resolve().parents[1] / "scenes" / "couette_seed.toml"
+    data = tomllib.loads(path.read_text())
+    data[table][key] = value
+    with pytest.raises(SceneError, match=rf"\[{table}\] {key}"):
+        scenes.parse(data)

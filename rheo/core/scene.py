@@ -229,7 +229,7 @@ def parse(data: dict, *, name: str = "scene", source: str = "") -> Scene:
     g = table(data, "geometry")
     no_unknown(g, "geometry", {"r_in", "r_out", "depth", "split_radius", "eccentricity"})
     r_in = number(g, "geometry", "r_in", lo=0.0, lo_open=False)
-    r_out = number(g, "geometry", "r_out", lo=0.0)
+    r_out = number(g, "geometry", "r_out", lo=0.0, hi=R_MAX, hi_open=False)
     if r_out <= r_in:
         raise SceneError(f"[geometry] r_out = {r_out!r}: must exceed r_in = {r_in!r}")
     split = number(g, "geometry", "split_radius", default=None, lo=r_in, hi=r_out)
@@ -238,7 +238,12 @@ def parse(data: dict, *, name: str = "scene", source: str = "") -> Scene:
 
     m = table(data, "material")
     no_unknown(m, "material", {"d", "rho_s", "phi"})
-    mat = Material(d=number(m, "material", "d", lo=0.0, hi=geo.gap),
+    d = number(m, "material", "d", lo=D_MIN, lo_open=False, hi=geo.gap)
+    if geo.gap / d > GAP_MAX_D:
+        raise SceneError(f"[material] d = {d!r}: the gap is {geo.gap / d:.3g} grain diameters; "
+                         f"allowed up to {GAP_MAX_D:g} (a continuum solve of a wider gap resolves "
+                         "nothing more, and the meshes would not)")
+    mat = Material(d=d,
                    rho_s=number(m, "material", "rho_s", lo=0.0),
                    phi=number(m, "material", "phi", default=0.6, lo=0.0, hi=1.0))
 
@@ -253,9 +258,10 @@ def parse(data: dict, *, name: str = "scene", source: str = "") -> Scene:
         raw = ld["U"] if isinstance(ld["U"], list) else [ld["U"]]
         if not raw:
             raise SceneError("[loading] U = []: give at least one speed")
-        U = tuple(number({"U": u}, "loading", "U", lo=0.0, hi=U_MAX) for u in raw)
+        U = tuple(number({"U": u}, "loading", "U", lo=U_MIN, lo_open=False, hi=U_MAX) for u in raw)
     mu_i = number(ld, "loading", "mu_i", default=None, lo=0.0, hi=MU_I_MAX)
-    gravity = number(ld, "loading", "gravity", default=0.0, lo=0.0, lo_open=False)
+    gravity = number(ld, "loading", "gravity", default=0.0, lo=0.0, lo_open=False, hi=G_MAX,
+                     hi_open=False)
     loading = Loading(p=p, U=U, mu_i=mu_i, gravity=gravity)
 
     b = table(data, "boundary", required=False)
@@ -327,6 +333,11 @@ def parse(data: dict, *, name: str = "scene", source: str = "") -> Scene:
 _NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9._-]{0,99}")
 MU_I_MAX = 10.0     # a wall stress ratio beyond any granular friction
 U_MAX = 100.0       # m/s: far beyond dense flow
+U_MIN = 1e-9        # m/s: below it no solver here resolves a flow (creep of 1 nm/s)
+R_MAX = 100.0       # m: a laboratory or silo cell, not a planet
+D_MIN = 1e-7        # m: grains, not molecules
+GAP_MAX_D = 1e5     # gap / d
+G_MAX = 1e4         # m/s^2: 1000 g, a centrifuge
 
 
 def load(path: str | Path) -> Scene:
