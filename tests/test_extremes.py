@@ -92,3 +92,23 @@ def test_gradient_expansion_no_flow_warns_and_non_convergence_raises(seed_scene)
     from rheo.core.errors import SolverError
     with pytest.raises(SolverError, match="residual history: \\[[0-9]"):
         solver.solve(mu_i=0.33)
+
+
+def test_under_resolved_cooperative_mesh_is_refused():
+    """Issue 12: a gap of 1000 d with A = 0.0146 on 482 P1 cells returned a
+    negative fluidity without a word; now a SolverError with the mesh numbers."""
+    import tomllib
+    from pathlib import Path
+
+    from rheo.core import scene as scenes
+    from rheo.core.errors import SolverError
+    from rheo.solvers.radial import RadialSolver
+    seed = Path(scenes.__file__).resolve().parents[1] / "scenes" / "couette_seed.toml"
+    data = tomllib.loads(seed.read_text())
+    gap = data["geometry"]["r_out"] - data["geometry"]["r_in"]
+    data["material"]["d"] = gap / 1000
+    data["model"].update(name="cooperative", A=0.0146)
+    data.setdefault("numerics", {}).update(cells=482, degree=1)
+    data["loading"] = {"p": 2000.0, "U": 0.054}
+    with pytest.raises(SolverError, match="under-resolved.*cells >="):
+        RadialSolver(scenes.parse(data, name="coarse")).solve(U=0.054)

@@ -16,7 +16,7 @@ from __future__ import annotations
 import numpy as np
 
 from .. import laws as law
-from ..core.errors import SceneError
+from ..core.errors import SceneError, SolverError
 from ..core.profile import Profile
 from ..core.scene import Scene
 from ..fe import domain
@@ -113,7 +113,27 @@ class RadialSolver:
         self.fe.solve(mu_i)
         self.fe.warn_if_no_flow()
         r = np.sort(self.fe.V.tabulate_dof_coordinates()[:, 0])
-        return r, self._with_planar(r, self.fe.couette_fields(r))
+        f = self.fe.couette_fields(r)
+        self._check_resolved(f, mu_i)
+        return r, self._with_planar(r, f)
+
+    def _check_resolved(self, f, mu_i):
+        """A negative fluidity or shear rate (beyond round-off) is an
+        under-resolved mesh: the cooperativity length is shorter than the
+        cells can follow.  Refuse it with the numbers instead of returning it."""
+        key = "g" if self.model == "cooperative" else "gammadot"
+        vals = np.asarray(f[key])
+        scale = float(np.max(np.abs(vals))) if vals.size else 0.0
+        if scale > 0 and vals.min() < -1e-8 * scale:
+            cells = self.scene.numerics.cells
+            h = (self.r_out - self.r_in) / cells
+            A = self.params.get("A")
+            length = f"A d = {A * self.d:.3g} m" if A else f"d = {self.d:.3g} m"
+            raise SolverError(
+                f"{self.model} solve at mu_i = {mu_i:.6g}: {key} < 0 (min {vals.min():.3g}, max "
+                f"{vals.max():.3g}): the mesh is under-resolved ({cells} cells, h = {h:.3g} m = "
+                f"{h / self.d:.3g} d against the cooperativity length, {length}); give [numerics] "
+                f"cells >= {int(np.ceil(4 * cells * max(1.0, h / (A * self.d if A else self.d))))}")
 
     @staticmethod
     def _with_planar(r, f):
