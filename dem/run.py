@@ -441,7 +441,7 @@ def _check_fill(mon: _Monitor, n_grains: int):
     return info
 
 
-def _check_plate(mon: _Monitor, target: float, tol: float):
+def _check_plate(mon: _Monitor, target: float, tol: float, dt_over_tc: float = 0.0):
     rows = mon.phase_rows.get("load", [])
     if not rows:
         raise DemRunError("plate", "no thermo output during the load phase: cannot check "
@@ -457,8 +457,12 @@ def _check_plate(mon: _Monitor, target: float, tol: float):
             f"{r[0]:8d}  {r[8]:14.6e}  {r[9]:12.6e}" for r in rows[-min(len(rows), 12):]]
         raise DemRunError("plate", f"the lid did not reach its load: mean force over the last "
                           f"20 % of the load phase {mean:.4g} N vs target {target:.4g} N "
-                          f"({100 * err:.1f} % off, tolerance {100 * tol:.0f} %); increase "
-                          "load_time or servo_ratio", lines)
+                          f"({100 * err:.1f} % off, tolerance {100 * tol:.0f} %); "
+                          + (f"dt is {100 * dt_over_tc:.0f} % of the collision time (above the "
+                             f"{100 * configmod.DT_FRACTION:.0f} % rule, accepted by override): "
+                             "the contacts are not resolved, lower dt first"
+                             if dt_over_tc > configmod.DT_FRACTION * (1 + 1e-12) else
+                             "increase load_time or servo_ratio"), lines)
     return info
 
 
@@ -725,7 +729,7 @@ def _launch(cfg, inputs, rd, man, input_name, from_restart, progress):
                 if val == "shear" and from_restart is None:
                     man["checks"]["fill"] = _check_fill(mon, inputs.cell.n_grains)
                     man["checks"]["plate"] = _check_plate(mon, inputs.cell.plate_force,
-                                                          cfg.plate_tolerance)
+                                                          cfg.plate_tolerance, cfg.dt / cfg.t_c)
                 _save(rd, man, mon)
         rc = proc.wait()
     except BaseException as exc:        # KeyboardInterrupt, SIGTERM, or a failed check
