@@ -232,21 +232,29 @@ def _sweep(solver, scene, todo, out, results, comm, log):
             continue
         where = Path(out) if len(todo) == 1 else Path(out) / f"{case}_{value:g}"
         res.write(where, title)
-        extra = f", shear zone {prof.meta['shear_zone']}" if "shear_zone" in prof.meta else ""
+        extra = f", shear zone {_fmt_dict(prof.meta['shear_zone'])}" if "shear_zone" in prof.meta else ""
         if "u_sec_max" in prof.meta:
             extra += (f", secondary flow max |(u_r, u_z)| = {prof.meta['u_sec_max']:.3e} m/s, "
                       f"max |p - p_lith| = {prof.meta['dp_max']:.3e} Pa")
         mu = prof.meta.get("mu_i")
-        mu_txt = f"{mu:.6g}" if isinstance(mu, (int, float)) else "not imposed"
+        mu_txt = f"{mu:.6g}" if isinstance(mu, (int, float)) else "n/a (no wall stress ratio in this solver)"
         log(f"  {_case_label(case, value)}: mu_i = {mu_txt}, U = {prof.meta['U']:.6g} m/s"
             f"{extra} -> {where / 'profile.csv'}")
     if out is not None and len(todo) > 1 and rank0:
         from ..core.figures import overlay
         overlay([r.profile for r in results], Path(out) / "profiles.png",
-                labels=[_case_label(k, v) for k, v in todo])
+                labels=[_case_label(k, v) for k, v in todo],
+                title=f"{scene.name}: {scene.model.name} model, every loading case")
     if out is not None and rank0:
         _record_outputs(Path(out))
     return results
+
+
+def _fmt_dict(d) -> str:
+    """``key = value`` pairs with 4 significant digits (not a raw dict)."""
+    if not isinstance(d, dict):
+        return str(d)
+    return ", ".join(f"{k} = {v:.4g}" if isinstance(v, float) else f"{k} = {v}" for k, v in d.items())
 
 
 def _case_label(case: str, value: float) -> str:
