@@ -189,6 +189,7 @@ def sweep(scene, out: str | Path | None = None, *, dim: int | None = None, U=Non
     kind, why = choose(scene, dim)
     comm = MPI.COMM_WORLD
     rank0 = comm.rank == 0
+    stages = log is not None and rank0        # Newton / pseudo-time stage lines of long solves
     log = log if (log is not None and rank0) else (lambda line: None)
     if comm.size > 1 and kind not in ("axisymmetric", "meridional", "planar"):
         why += f" (serial on each of {comm.size} ranks: the problem is too small to split)"
@@ -209,7 +210,7 @@ def sweep(scene, out: str | Path | None = None, *, dim: int | None = None, U=Non
     if distributed:
         gc.disable()
     try:
-        return _sweep(solver, scene, todo, out, results, comm, log)
+        return _sweep(solver, scene, todo, out, results, comm, log, stages)
     finally:
         if distributed:
             del solver
@@ -217,12 +218,14 @@ def sweep(scene, out: str | Path | None = None, *, dim: int | None = None, U=Non
             gc.enable()
 
 
-def _sweep(solver, scene, todo, out, results, comm, log):
+def _sweep(solver, scene, todo, out, results, comm, log, stages=False):
+    import inspect
+    kw = {"verbose": True} if stages and "verbose" in inspect.signature(solver.solve).parameters else {}
     rank0 = comm.rank == 0
     for case, value in todo:
         if comm.size > 1:
             gc.collect()
-        res = solver.solve(**{case: value})
+        res = solver.solve(**{case: value}, **kw)
         prof = res.profile
         title = f"{scene.name}: {scene.model.name}, {_case_label(case, value)}"
         prof.meta["title"] = title
