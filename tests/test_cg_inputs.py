@@ -85,3 +85,14 @@ def test_contacts_of_another_dump_are_refused(tmp_path, capsys):
     readers.write_dump(tmp_path / "contacts.2000.dump", [c], local=True)
     assert _run(tmp_path, "--contacts", str(tmp_path / "contacts.*.dump")) == 2
     assert "name grain ids not in the particle dump" in capsys.readouterr().err
+
+
+def test_lucy_kernel_from_the_command_line(tmp_path, capsys):
+    """Issue 11: a kernel added in kernels.py is usable from rheo cg."""
+    from rheo.core.profile import Profile
+    make_cell(tmp_path, steps=(1000, 2000))
+    assert cli.cli_cg([str(tmp_path / "snap.*.dump"), "--kernel", "lucy", "--bins", "12",
+                       "--batches", "2", "--no-w-scan", "--out", str(tmp_path / "out")]) == 0
+    assert "no bias-free columns" in capsys.readouterr().out
+    prof = Profile.read_csv(tmp_path / "out" / "cg_profile.csv")
+    assert "lucy" in prof.meta["kernel"].lower() and np.all(np.isfinite(prof["phi"]))

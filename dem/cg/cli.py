@@ -56,6 +56,9 @@ def _add_arguments(p):
     p.add_argument("--wall-contacts", metavar="GLOB", dest="wall_contacts",
                    help="wall contact dumps (same 12 columns, x2 = contact point)")
     p.add_argument("--w", type=float, default=1.0, help="kernel width in grain diameters (default 1)")
+    p.add_argument("--kernel", choices=("gaussian", "lucy"), default="gaussian",
+                   help="coarse-graining kernel (dem.cg.kernels.KERNELS; default gaussian, "
+                        "the seed's; the bias-free columns need the Gaussian)")
     p.add_argument("--cutoff", type=float, default=3.0, help="cutoff in kernel widths (default 3)")
     p.add_argument("--grid", choices=("radial", "rz", "xyz"), default="radial")
     p.add_argument("--walls", type=float, nargs=2, metavar=("R_IN", "R_OUT"),
@@ -317,7 +320,8 @@ def _run(args) -> int:
         co = C.XYZ((np.linspace(-ext, ext, args.bins + 1), np.linspace(-ext, ext, args.bins + 1),
                     np.linspace(z0, z1, args.nz + 1)), walls=((None, None), (None, None), (z0, z1)),
                    mode="point")
-    kw = dict(cutoff=args.cutoff, fluctuation=args.fluctuation, contact_method=args.contact_method,
+    kw = dict(kernel=args.kernel, cutoff=args.cutoff, fluctuation=args.fluctuation,
+              contact_method=args.contact_method,
               n_batches=args.batches, include=include, rho_s=rho)
     if first.contacts is None and args.contact_method != "point":
         kw["contact_method"] = "none"
@@ -332,10 +336,13 @@ def _run(args) -> int:
     batches = []
     prof = average.coarse_grain(snaps, co, w, meta=meta, batches_out=batches,
                                 d=d if sc is not None else None, progress=True, **kw)
-    if args.grid == "radial" and not args.no_extrapolate:
+    if args.grid == "radial" and not args.no_extrapolate and args.kernel != "gaussian":
+        print(f"  no bias-free columns: the w -> 0 wall terms are the Gaussian's "
+              f"(--kernel {args.kernel})")
+    elif args.grid == "radial" and not args.no_extrapolate:
         from .extrapolate import with_bias_free
         try:                                  # bias-free <name>_w0 columns beside the w fields
-            ekw = {k: v for k, v in kw.items() if k != "rho_s"}
+            ekw = {k: v for k, v in kw.items() if k not in ("rho_s", "kernel")}
             prof = with_bias_free(prof, snaps, co, d, rho_s=prof.meta["rho_s"], **ekw)
             print("  bias-free columns <name>_w0 (w -> 0 from w = d, 3/4 d, d/2, d/4)")
         except ValueError as err:
