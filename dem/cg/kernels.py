@@ -118,12 +118,7 @@ class Kernel:
         segment clipped to the (spherical) support and split at the point closest
         to the probe, ``n``-point Gauss-Legendre quadrature on each part
         (subclasses may give a closed form)."""
-        d = np.asarray(d, float)
-        e = np.asarray(e, float)
-        d, e = np.broadcast_arrays(d, e)
-        ee = np.einsum("...i,...i->...", e, e)
-        de = np.einsum("...i,...i->...", d, e)
-        dd = np.einsum("...i,...i->...", d, d)
+        d, e, ee, de, dd = _segment_products(d, e)
         safe = np.where(ee > 0, ee, 1.0)
         s0 = de / safe
         h2 = np.maximum(dd - de * s0, 0.0)
@@ -139,6 +134,14 @@ class Kernel:
                 sk = (a + tk * (b - a))[..., None]
                 total = total + wk * (b - a) * self.value(d - sk * e)
         return total
+
+
+def _segment_products(d, e):
+    """``d``, ``e`` broadcast and their dot products ``e.e``, ``d.e``, ``d.d`` (the
+    geometry of the segment ``d + s e`` seen from the probe)."""
+    d, e = np.broadcast_arrays(np.asarray(d, float), np.asarray(e, float))
+    dot = lambda a, b: np.einsum("...i,...i->...", a, b)  # noqa: E731
+    return d, e, dot(e, e), dot(d, e), dot(d, d)
 
 
 class Gaussian(Kernel):
@@ -281,12 +284,7 @@ class Gaussian(Kernel):
         the Gaussian integrated in closed form with ``erf``.  Degenerate
         segments (``|e| -> 0``) give ``W(d)``.
         """
-        d = np.asarray(d, float)
-        e = np.asarray(e, float)
-        d, e = np.broadcast_arrays(d, e)
-        ee = np.einsum("...i,...i->...", e, e)
-        de = np.einsum("...i,...i->...", d, e)
-        dd = np.einsum("...i,...i->...", d, d)
+        d, e, ee, de, dd = _segment_products(d, e)
         tiny = ee <= (1e-12 * self.w) ** 2
         safe = np.where(tiny, 1.0, ee)
         s0 = de / safe                       # closest point of the line

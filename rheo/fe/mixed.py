@@ -43,7 +43,7 @@ from .. import laws as law
 from ..laws.mu_I import REGULARISATIONS
 from .backend import PETSc, dolfinx, ufl
 from .conditions import smooth_floor
-from .newton import NEWTON_PETSC_OPTIONS, Newton
+from .newton import Newton
 
 fem = dolfinx.fem
 
@@ -171,12 +171,10 @@ class StokesFluidity:
             val.interpolate(_bc_value(value, U_ref))
             dofs = fem.locate_dofs_topological((sub, Vc), fdim, tagged.facets(tag))
             self.bcs.append(fem.dirichletbc(val, dofs, sub))
-        self.problem = fem.petsc.NonlinearProblem(
-            self.F, self.w, bcs=self.bcs, petsc_options_prefix=f"{prefix}_{id(self)}_",
-            petsc_options=NEWTON_PETSC_OPTIONS)
-        self.snes = self.problem.solver
-        self.driver = Newton(self.problem, w=self.w, w_old=self._w_old, F_form=fem.form(self.F),
-                             bcs=self.bcs, inv_dtau=self.c["inv_dtau"], label=model)
+        self.driver = Newton.build(self.F, self.w, w_old=self._w_old, bcs=self.bcs,
+                                   inv_dtau=self.c["inv_dtau"], label=model,
+                                   prefix=f"{prefix}_{id(self)}_")
+        self.problem, self.snes = self.driver.problem, self.driver.snes
 
     @property
     def history(self) -> list:

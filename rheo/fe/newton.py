@@ -35,6 +35,15 @@ class Newton:
         self.inv_dtau, self.label = inv_dtau, label
         self.history: list = []
 
+    @classmethod
+    def build(cls, F, w, *, w_old, bcs, inv_dtau, label: str, prefix: str) -> "Newton":
+        """The PETSc problem of ``F(w) = 0`` (:data:`NEWTON_PETSC_OPTIONS`, options
+        prefix ``prefix``) and its driver; ``driver.problem`` is the problem."""
+        problem = dolfinx.fem.petsc.NonlinearProblem(F, w, bcs=bcs, petsc_options_prefix=prefix,
+                                                     petsc_options=NEWTON_PETSC_OPTIONS)
+        return cls(problem, w=w, w_old=w_old, F_form=dolfinx.fem.form(F), bcs=bcs,
+                   inv_dtau=inv_dtau, label=label)
+
     def reset(self) -> None:
         """Start a new residual history (one per solve)."""
         self.history = []

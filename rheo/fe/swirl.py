@@ -53,7 +53,7 @@ from ..core.errors import SolverError
 from ..laws.mu_I import REGULARISATIONS
 from .backend import MPI, PETSc, dolfinx, ufl
 from .conditions import Load, Walls, smooth_floor, wall_values
-from .newton import NEWTON_PETSC_OPTIONS, Newton
+from .newton import Newton
 
 fem = dolfinx.fem
 
@@ -178,12 +178,10 @@ class SwirlProblem:
             else:
                 dofs = fem.locate_dofs_topological(self.W, fdim, tagged.facets(name))
                 self.bcs.append(fem.dirichletbc(val, dofs))
-        self.problem = fem.petsc.NonlinearProblem(
-            self.F, self.w, bcs=self.bcs, petsc_options_prefix=f"rheo_swirl_{id(self)}_",
-            petsc_options=NEWTON_PETSC_OPTIONS)
-        self.snes = self.problem.solver
-        self.driver = Newton(self.problem, w=self.w, w_old=self._w_old, F_form=fem.form(self.F),
-                             bcs=self.bcs, inv_dtau=self.c["inv_dtau"], label=model)
+        self.driver = Newton.build(self.F, self.w, w_old=self._w_old, bcs=self.bcs,
+                                   inv_dtau=self.c["inv_dtau"], label=model,
+                                   prefix=f"rheo_swirl_{id(self)}_")
+        self.problem, self.snes = self.driver.problem, self.driver.snes
 
     @property
     def history(self) -> list:
