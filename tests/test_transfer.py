@@ -39,8 +39,9 @@ def _fit(x, se=(0.02, 0.05)):
 def test_known_parameters_predict_their_own_cell():
     cell = _cell()
     assert cell.mu_i == pytest.approx(MU_I, rel=1e-12)
-    pred = transfer.predict("cooperative", dict(TRUE), _fit([TRUE["A"], TRUE["b"]]), cell,
-                            source="truth", n_draws=8)
+    # a fit's parameters hold its own data set's mu_i too: the cell's replaces it
+    pred = transfer.predict("cooperative", {**TRUE, "mu_i": 0.4}, _fit([TRUE["A"], TRUE["b"]]),
+                            cell, source="truth", n_draws=8)
     assert pred.log10_rms < 1e-6                       # (a): the same solve
     assert abs(pred.torque_err) < 1e-4                 # (b): mu_i recovered from the wall speed
     assert pred.lo is not None and np.all(pred.lo <= pred.hi)

@@ -136,7 +136,7 @@ def _draws(params: dict, fit, mu_s_se: float, rng, n: int) -> list[dict]:
             xs = rng.multivariate_normal(x, cov, check_valid="ignore")
         except np.linalg.LinAlgError:
             xs = x + se * rng.standard_normal(len(x))
-        draw = dict(params)
+        draw = {k: v for k, v in params.items() if not k.startswith("mu_i")}   # mu_i: the cell's
         draw.update({nm: float(v) for nm, v in zip(names, xs) if not nm.startswith("mu_i")})
         for k in ("A", "b", "nu_l"):
             if k in draw:
@@ -168,8 +168,7 @@ def predict(model: str, params: dict, fit, cell: Cell, *, source: str, mu_s_se: 
         for draw in _draws(params, fit, mu_s_se, rng, n_draws):
             mu_i = cell.mu_i + cell.mu_i_se * rng.standard_normal()
             try:
-                vs.append(_Forward(model, draw, cell).v(mu_i) if model != "local"
-                          else local_fields(d, cell.p, draw["mu_s"], draw["b"], mu_i)["v"])
+                vs.append(fwd.v(mu_i, **draw))       # one compiled problem for every draw
             except SolverError:
                 pred.notes.append("a draw did not converge (left out of the band)")
     if vs:

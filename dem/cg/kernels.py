@@ -136,6 +136,13 @@ class Kernel:
         return total
 
 
+def _check_size(w, cutoff) -> None:
+    if not w > 0:
+        raise ValueError(f"kernel width must be positive, got {w!r}")
+    if not cutoff > 0:
+        raise ValueError(f"cutoff must be positive, got {cutoff!r}")
+
+
 def _segment_products(d, e):
     """``d``, ``e`` broadcast and their dot products ``e.e``, ``d.e``, ``d.d`` (the
     geometry of the segment ``d + s e`` seen from the probe)."""
@@ -164,10 +171,7 @@ class Gaussian(Kernel):
 
     def __init__(self, w: float, cutoff: float = 3.0, dim: int = 1, shape: str = "sphere",
                  normalisation: str = "exact"):
-        if not w > 0:
-            raise ValueError(f"kernel width must be positive, got {w!r}")
-        if not cutoff > 0:
-            raise ValueError(f"cutoff must be positive, got {cutoff!r}")
+        _check_size(w, cutoff)
         self.w = float(w)
         self.c = float(cutoff) * self.w
         self.dim = int(dim)
@@ -360,10 +364,7 @@ class Lucy(Kernel):
 
     def __init__(self, w: float, cutoff: float = 3.0, dim: int = 1, shape: str = "sphere",
                  normalisation: str = "exact"):
-        if not w > 0:
-            raise ValueError(f"kernel width must be positive, got {w!r}")
-        if not cutoff > 0:
-            raise ValueError(f"cutoff must be positive, got {cutoff!r}")
+        _check_size(w, cutoff)
         if int(dim) not in self._V:
             raise ValueError(f"dim must be 1, 2 or 3, not {dim!r}")
         if int(dim) > 1 and shape != "sphere":
